@@ -1,0 +1,52 @@
+/*
+** Regularized Stokes kernels and the plain reference sum (model.md,
+** "Regularized kernels").
+*/
+#include "kernel/stokes.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+#define RL_8PI (8.0 * 3.14159265358979323846)
+
+void rl_kernel_eval(double r2, double eps, rl_kernel *k) {
+  double e2 = eps * eps;
+  double R2 = r2 + e2;
+  double R = sqrt(R2);
+  double R3 = R2 * R, R5 = R3 * R2, R7 = R5 * R2;
+  k->h1 = (r2 + 2.0 * e2) / (RL_8PI * R3);                          /* H1 */
+  k->h2 = 1.0 / (RL_8PI * R3);                                      /* H2 */
+  k->q = (2.0 * r2 + 5.0 * e2) / (RL_8PI * R5);                     /* Q */
+  k->d1 = (10.0 * e2 * e2 - 7.0 * e2 * r2 - 2.0 * r2 * r2) / (RL_8PI * R7); /* D1 */
+  k->d2 = (21.0 * e2 + 6.0 * r2) / (RL_8PI * R7);                   /* D2 */
+}
+
+void rl_stokes_reference(size_t n, const double *x, const double *g,
+                         const double *m, double eps, double mu,
+                         double *u, double *w) {
+  for (size_t i = 0; i < n; i++) {
+    double ui[3] = {0, 0, 0}, wi[3] = {0, 0, 0};
+    for (size_t j = 0; j < n; j++) {
+      const double *gj = g + 3 * j, *mj = m + 3 * j;
+      double r[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1],
+                     x[3 * i + 2] - x[3 * j + 2]};
+      double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+      rl_kernel k;
+      rl_kernel_eval(r2, eps, &k);
+      double gr = gj[0] * r[0] + gj[1] * r[1] + gj[2] * r[2];
+      double mr = mj[0] * r[0] + mj[1] * r[1] + mj[2] * r[2];
+      double mxr[3] = {mj[1] * r[2] - mj[2] * r[1], mj[2] * r[0] - mj[0] * r[2],
+                       mj[0] * r[1] - mj[1] * r[0]};
+      double gxr[3] = {gj[1] * r[2] - gj[2] * r[1], gj[2] * r[0] - gj[0] * r[2],
+                       gj[0] * r[1] - gj[1] * r[0]};
+      for (int c = 0; c < 3; c++) {
+        ui[c] += gj[c] * k.h1 + gr * r[c] * k.h2 + 0.5 * mxr[c] * k.q;
+        wi[c] += 0.5 * gxr[c] * k.q + 0.25 * mj[c] * k.d1 + 0.25 * mr * r[c] * k.d2;
+      }
+    }
+    for (int c = 0; c < 3; c++) {
+      u[3 * i + c] = ui[c] / mu;
+      w[3 * i + c] = wi[c] / mu;
+    }
+  }
+}

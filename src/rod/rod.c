@@ -1,0 +1,396 @@
+/*
+** Discrete Kirchhoff rod mechanics (model.md "Half-point frames" to "Energy").
+*/
+#include "rod/rod.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define RL_PI 3.14159265358979323846
+
+struct rl_rod {
+  size_t n;
+  double ds;
+  double *x;      /* n xyz */
+  double *d;      /* n frames: D1, D2, D3 */
+  rl_moduli mod;
+  rl_omega_kind omega_kind;
+  double omega[3];
+  rl_wave wave;
+  rl_omega_fn omega_fn;
+  void *omega_ctx;
+  rl_tether *tethers;
+  size_t ntethers;
+};
+
+static double dot3(const double *a, const double *b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross3(const double *a, const double *b, double *c) {
+  c[0] = a[1] * b[2] - a[2] * b[1];
+  c[1] = a[2] * b[0] - a[0] * b[2];
+  c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static rl_rod *rod_alloc(size_t n, double ds) {
+  if (n < 2 || !(ds > 0) || !isfinite(ds)) return NULL;
+  rl_rod *rod = calloc(1, sizeof *rod);
+  if (!rod) return NULL;
+  rod->n = n;
+  rod->ds = ds;
+  rod->x = malloc(3 * n * sizeof *rod->x);
+  rod->d = malloc(9 * n * sizeof *rod->d);
+  if (!rod->x || !rod->d) {
+    rl_rod_free(rod);
+    return NULL;
+  }
+  for (int i = 0; i < 3; i++) {
+    rod->mod.a[i] = 3.5e-3; /* Table 4.2 */
+    rod->mod.b[i] = 0.8;
+  }
+  rod->omega_kind = RL_OMEGA_CONST;
+  return rod;
+}
+
+void rl_rod_free(rl_rod *rod) {
+  if (!rod) return;
+  free(rod->x);
+  free(rod->d);
+  free(rod->tethers);
+  free(rod);
+}
+
+/* Eq. 4.1, with the thesis code's optional perturbation xi. */
+rl_rod *rl_rod_new_straight(size_t n, double ds, double xi) {
+  if (!isfinite(xi)) return NULL;
+  rl_rod *rod = rod_alloc(n, ds);
+  if (!rod) return NULL;
+  double c = cos(xi), s = sin(xi);
+  for (size_t k = 0; k < n; k++) {
+    double *x = rod->x + 3 * k, *d = rod->d + 9 * k;
+    x[0] = 0;
+    x[1] = 0;
+    x[2] = (1 + xi) * (double)k * ds;
+    double frame[9] = {1, 0, 0, 0, c, -s, 0, s, c};
+    memcpy(d, frame, sizeof frame);
+  }
+  return rod;
+}
+
+/*
+** Eq. 4.10: x = -r sin(2 pi k ds/S), y = r - r cos(2 pi k ds/S), z = h k ds/S
+** with S = sqrt((2 pi r)^2 + h^2). D3 is the forward-difference tangent; D2
+** the Frenet normal (sin phi, cos phi, 0) at the segment's mid angle, which is
+** exactly normal to that chord; D1 = D2 x D3. The last node copies its
+** neighbour's frame.
+*/
+rl_rod *rl_rod_new_helix(size_t n, double ds, double r, double h) {
+  if (!(r > 0) || !isfinite(r) || !isfinite(h)) return NULL;
+  rl_rod *rod = rod_alloc(n, ds);
+  if (!rod) return NULL;
+  double S = sqrt(4 * RL_PI * RL_PI * r * r + h * h);
+  for (size_t k = 0; k < n; k++) {
+    double phi = 2 * RL_PI * (double)k * ds / S;
+    double *x = rod->x + 3 * k;
+    x[0] = -r * sin(phi);
+    x[1] = r - r * cos(phi);
+    x[2] = h * (double)k * ds / S;
+  }
+  for (size_t k = 0; k + 1 < n; k++) {
+    double *d = rod->d + 9 * k;
+    const double *x0 = rod->x + 3 * k, *x1 = x0 + 3;
+    double t[3] = {x1[0] - x0[0], x1[1] - x0[1], x1[2] - x0[2]};
+    double len = sqrt(dot3(t, t));
+    double phim = 2 * RL_PI * ((double)k + 0.5) * ds / S;
+    double nrm[3] = {sin(phim), cos(phim), 0};
+    for (int c = 0; c < 3; c++) d[6 + c] = t[c] / len;
+    /* Remove the round-off component along D3 before normalising. */
+    double p = dot3(nrm, d + 6);
+    for (int c = 0; c < 3; c++) nrm[c] -= p * d[6 + c];
+    double nl = sqrt(dot3(nrm, nrm));
+    for (int c = 0; c < 3; c++) d[3 + c] = nrm[c] / nl;
+    cross3(d + 3, d + 6, d);
+  }
+  memcpy(rod->d + 9 * (n - 1), rod->d + 9 * (n - 2), 9 * sizeof(double));
+  return rod;
+}
+
+static int frame_ok(const double *d) {
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double e = dot3(d + 3 * i, d + 3 * j) - (i == j);
+      if (!(fabs(e) <= 1e-8)) return 0;
+    }
+  double c[3];
+  cross3(d, d + 3, c);
+  return dot3(c, d + 6) > 0;
+}
+
+rl_rod *rl_rod_new_points(size_t n, double ds, const double *x,
+                          const double *frames) {
+  for (size_t k = 0; k < 3 * n; k++)
+    if (!isfinite(x[k])) return NULL;
+  for (size_t k = 0; k < n; k++)
+    if (!frame_ok(frames + 9 * k)) return NULL;
+  rl_rod *rod = rod_alloc(n, ds);
+  if (!rod) return NULL;
+  memcpy(rod->x, x, 3 * n * sizeof(double));
+  memcpy(rod->d, frames, 9 * n * sizeof(double));
+  return rod;
+}
+
+size_t rl_rod_n(const rl_rod *rod) { return rod->n; }
+double rl_rod_ds(const rl_rod *rod) { return rod->ds; }
+const double *rl_rod_positions(const rl_rod *rod) { return rod->x; }
+const double *rl_rod_frames(const rl_rod *rod) { return rod->d; }
+double *rl_rod_positions_mut(rl_rod *rod) { return rod->x; }
+double *rl_rod_frames_mut(rl_rod *rod) { return rod->d; }
+
+int rl_rod_set_moduli(rl_rod *rod, const rl_moduli *mod) {
+  for (int i = 0; i < 3; i++)
+    if (!(mod->a[i] >= 0) || !(mod->b[i] >= 0) || !isfinite(mod->a[i]) ||
+        !isfinite(mod->b[i]))
+      return RL_EINVAL;
+  rod->mod = *mod;
+  return RL_OK;
+}
+
+rl_moduli rl_rod_moduli(const rl_rod *rod) { return rod->mod; }
+
+void rl_rod_set_omega_const(rl_rod *rod, const double omega[3]) {
+  rod->omega_kind = RL_OMEGA_CONST;
+  memcpy(rod->omega, omega, sizeof rod->omega);
+}
+
+void rl_rod_set_omega_wave(rl_rod *rod, const rl_wave *wave) {
+  rod->omega_kind = RL_OMEGA_WAVE;
+  rod->wave = *wave;
+}
+
+void rl_rod_set_omega_fn(rl_rod *rod, rl_omega_fn fn, void *ctx) {
+  rod->omega_kind = RL_OMEGA_FN;
+  rod->omega_fn = fn;
+  rod->omega_ctx = ctx;
+}
+
+rl_omega_kind rl_rod_omega_kind(const rl_rod *rod) { return rod->omega_kind; }
+
+const rl_wave *rl_rod_wave(const rl_rod *rod) {
+  return rod->omega_kind == RL_OMEGA_WAVE ? &rod->wave : NULL;
+}
+
+const double *rl_rod_omega_const(const rl_rod *rod) {
+  return rod->omega_kind == RL_OMEGA_CONST ? rod->omega : NULL;
+}
+
+int rl_rod_omega(const rl_rod *rod, double s, double t, double om[3]) {
+  switch (rod->omega_kind) {
+  case RL_OMEGA_CONST:
+    memcpy(om, rod->omega, 3 * sizeof(double));
+    return RL_OK;
+  case RL_OMEGA_WAVE: {
+    const rl_wave *w = &rod->wave;
+    double ph = w->tau * (s + w->sigma * t); /* Eq. 4.11 */
+    om[0] = w->kappa1 * cos(ph);
+    om[1] = -w->kappa2 * sin(ph);
+    om[2] = 0;
+    return RL_OK;
+  }
+  case RL_OMEGA_FN:
+    return rod->omega_fn(rod->omega_ctx, s, t, om) ? RL_ECALLBACK : RL_OK;
+  }
+  return RL_EINVAL;
+}
+
+int rl_rod_add_tether(rl_rod *rod, size_t node, double stiffness,
+                      const double anchor[3]) {
+  if (node >= rod->n || !(stiffness >= 0) || !isfinite(stiffness))
+    return RL_EINVAL;
+  for (int c = 0; c < 3; c++)
+    if (!isfinite(anchor[c])) return RL_EINVAL;
+  rl_tether *t = realloc(rod->tethers, (rod->ntethers + 1) * sizeof *t);
+  if (!t) return RL_ENOMEM;
+  rod->tethers = t;
+  t[rod->ntethers].node = node;
+  t[rod->ntethers].stiffness = stiffness;
+  memcpy(t[rod->ntethers].anchor, anchor, 3 * sizeof(double));
+  rod->ntethers++;
+  return RL_OK;
+}
+
+size_t rl_rod_ntethers(const rl_rod *rod) { return rod->ntethers; }
+
+const rl_tether *rl_rod_tether(const rl_rod *rod, size_t i) {
+  return i < rod->ntethers ? &rod->tethers[i] : NULL;
+}
+
+/* Unit quaternion (w, x, y, z) of the rotation matrix with columns c0, c1, c2
+   (Shepperd's method: branch on the largest diagonal for accuracy). */
+static void mat_to_quat(const double m[3][3], double q[4]) {
+  double tr = m[0][0] + m[1][1] + m[2][2];
+  if (tr >= m[0][0] && tr >= m[1][1] && tr >= m[2][2]) {
+    double s = 2 * sqrt(1 + tr);
+    q[0] = 0.25 * s;
+    q[1] = (m[2][1] - m[1][2]) / s;
+    q[2] = (m[0][2] - m[2][0]) / s;
+    q[3] = (m[1][0] - m[0][1]) / s;
+  } else if (m[0][0] >= m[1][1] && m[0][0] >= m[2][2]) {
+    double s = 2 * sqrt(1 + m[0][0] - m[1][1] - m[2][2]);
+    q[0] = (m[2][1] - m[1][2]) / s;
+    q[1] = 0.25 * s;
+    q[2] = (m[0][1] + m[1][0]) / s;
+    q[3] = (m[0][2] + m[2][0]) / s;
+  } else if (m[1][1] >= m[2][2]) {
+    double s = 2 * sqrt(1 + m[1][1] - m[0][0] - m[2][2]);
+    q[0] = (m[0][2] - m[2][0]) / s;
+    q[1] = (m[0][1] + m[1][0]) / s;
+    q[2] = 0.25 * s;
+    q[3] = (m[1][2] + m[2][1]) / s;
+  } else {
+    double s = 2 * sqrt(1 + m[2][2] - m[0][0] - m[1][1]);
+    q[0] = (m[1][0] - m[0][1]) / s;
+    q[1] = (m[0][2] + m[2][0]) / s;
+    q[2] = (m[1][2] + m[2][1]) / s;
+    q[3] = 0.25 * s;
+  }
+}
+
+/* v rotated by the unit quaternion q. */
+static void quat_rotate(const double q[4], const double v[3], double out[3]) {
+  double t[3], u[3];
+  cross3(q + 1, v, t);
+  for (int c = 0; c < 3; c++) t[c] *= 2;
+  cross3(q + 1, t, u);
+  for (int c = 0; c < 3; c++) out[c] = v[c] + q[0] * t[c] + u[c];
+}
+
+/*
+** D^i_{k+1/2} = sqrt(A_k) D^i_k with A_k = sum_i D^i_{k+1} (D^i_k)^T, the
+** principal root: half the rotation angle about the same axis.
+*/
+static void half_frame(const double *d0, const double *d1, double dh[9]) {
+  double a[3][3];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++)
+      a[r][c] = d1[r] * d0[c] + d1[3 + r] * d0[3 + c] + d1[6 + r] * d0[6 + c];
+  double q[4];
+  mat_to_quat(a, q);
+  if (q[0] < 0)
+    for (int c = 0; c < 4; c++) q[c] = -q[c];
+  /* sqrt of (cos a/2, sin a/2 n) is (1 + cos a/2, sin a/2 n) normalised. */
+  q[0] += 1;
+  double nq = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  for (int c = 0; c < 4; c++) q[c] /= nq;
+  for (int i = 0; i < 3; i++) quat_rotate(q, d0 + 3 * i, dh + 3 * i);
+}
+
+void rl_rod_half_frame(const rl_rod *rod, size_t k, double dh[9]) {
+  half_frame(rod->d + 9 * k, rod->d + 9 * (k + 1), dh);
+}
+
+/* g, m and eseg may each be NULL. */
+static int forces(const rl_rod *rod, double t, double *g, double *m,
+                  rl_energy *e, double *eseg) {
+  const size_t n = rod->n;
+  const double ds = rod->ds;
+  const double *a = rod->mod.a, *b = rod->mod.b;
+  double eb = 0, etw = 0, esh = 0, est = 0, eth = 0;
+  if (g) memset(g, 0, 3 * n * sizeof *g);
+  if (m) memset(m, 0, 3 * n * sizeof *m);
+  for (size_t k = 0; k + 1 < n; k++) {
+    const double *d0 = rod->d + 9 * k, *d1 = d0 + 9;
+    const double *x0 = rod->x + 3 * k, *x1 = x0 + 3;
+    double dh[9];
+    half_frame(d0, d1, dh);
+    double om[3];
+    int rc = rl_rod_omega(rod, ((double)k + 0.5) * ds, t, om); /* s_{k+1/2} */
+    if (rc) return rc;
+    double dx[3] = {x1[0] - x0[0], x1[1] - x0[1], x1[2] - x0[2]};
+    double gam[3], kap[3], dd[3];
+    for (int i = 0; i < 3; i++) gam[i] = dot3(dh + 3 * i, dx) / ds - (i == 2);
+    /* kappa_1 from D2', kappa_2 from D3', kappa_3 from D1' (model.md). */
+    for (int c = 0; c < 3; c++) dd[c] = (d1[3 + c] - d0[3 + c]) / ds;
+    kap[0] = dot3(dd, dh + 6) - om[0];
+    for (int c = 0; c < 3; c++) dd[c] = (d1[6 + c] - d0[6 + c]) / ds;
+    kap[1] = dot3(dd, dh) - om[1];
+    for (int c = 0; c < 3; c++) dd[c] = (d1[c] - d0[c]) / ds;
+    kap[2] = dot3(dd, dh + 3) - om[2];
+    double F[3] = {0, 0, 0}, N[3] = {0, 0, 0};
+    for (int i = 0; i < 3; i++) {
+      double fi = b[i] * gam[i], ni = a[i] * kap[i];
+      for (int c = 0; c < 3; c++) {
+        F[c] += fi * dh[3 * i + c];
+        N[c] += ni * dh[3 * i + c];
+      }
+    }
+    /* Energy Eq. 4.4a-d: (1/2) sum a_i kt_i^2 + b_i gamma_i^2, times ds. */
+    double sb = 0.5 * ds * (a[0] * kap[0] * kap[0] + a[1] * kap[1] * kap[1]);
+    double stw = 0.5 * ds * a[2] * kap[2] * kap[2];
+    double ssh = 0.5 * ds * (b[0] * gam[0] * gam[0] + b[1] * gam[1] * gam[1]);
+    double sst = 0.5 * ds * b[2] * gam[2] * gam[2];
+    eb += sb;
+    etw += stw;
+    esh += ssh;
+    est += sst;
+    if (eseg) {
+      eseg[4 * k] = sb;
+      eseg[4 * k + 1] = stw;
+      eseg[4 * k + 2] = ssh;
+      eseg[4 * k + 3] = sst;
+    }
+    if (!g || !m) continue;
+    /* g_k = F_{k+1/2} - F_{k-1/2};
+       m_k = N_{k+1/2} - N_{k-1/2} + 1/2 [dX_{k+1/2} x F_{k+1/2} + dX_{k-1/2} x F_{k-1/2}] */
+    double xf[3];
+    cross3(dx, F, xf);
+    double *g0 = g + 3 * k, *g1 = g0 + 3, *m0 = m + 3 * k, *m1 = m0 + 3;
+    for (int c = 0; c < 3; c++) {
+      g0[c] += F[c];
+      g1[c] -= F[c];
+      m0[c] += N[c] + 0.5 * xf[c];
+      m1[c] += -N[c] + 0.5 * xf[c];
+    }
+  }
+  for (size_t i = 0; i < rod->ntethers; i++) { /* Eq. 4.6 */
+    const rl_tether *th = &rod->tethers[i];
+    const double *x = rod->x + 3 * th->node;
+    double dp[3] = {th->anchor[0] - x[0], th->anchor[1] - x[1], th->anchor[2] - x[2]};
+    if (g)
+      for (int c = 0; c < 3; c++) g[3 * th->node + c] += th->stiffness * dp[c];
+    eth += 0.5 * th->stiffness * dot3(dp, dp);
+  }
+  if (e) {
+    e->bend = eb;
+    e->twist = etw;
+    e->shear = esh;
+    e->stretch = est;
+    e->tether = eth;
+    e->total = eb + etw + esh + est + eth;
+  }
+  return RL_OK;
+}
+
+int rl_rod_forces(rl_rod *rod, double t, double *g, double *m, rl_energy *e) {
+  return forces(rod, t, g, m, e, NULL);
+}
+
+int rl_rod_segment_energy(const rl_rod *rod, double t, double *eseg) {
+  return forces(rod, t, NULL, NULL, NULL, eseg);
+}
+
+/* Rodrigues: rotate each D^i by |w| dt about w/|w| (Eq. 3.30). */
+void rl_frame_rotate(double d[9], const double w[3], double dt) {
+  double wn = sqrt(dot3(w, w));
+  if (wn == 0) return;
+  double th = wn * dt;
+  double nx[3] = {w[0] / wn, w[1] / wn, w[2] / wn};
+  double c = cos(th), s = sin(th);
+  for (int i = 0; i < 3; i++) {
+    double *v = d + 3 * i, nv[3];
+    cross3(nx, v, nv);
+    double p = dot3(nx, v) * (1 - c);
+    for (int k = 0; k < 3; k++) v[k] = v[k] * c + nv[k] * s + nx[k] * p;
+  }
+}

@@ -1,0 +1,109 @@
+/*
+** A discrete Kirchhoff rod: nodes, material frames, moduli, intrinsic
+** curvature and twist Omega(s,t), tethers (model.md, "State" to "Energy").
+** Nodes are 0-based here; the Lua binding numbers them from 1.
+*/
+#ifndef RL_ROD_H
+#define RL_ROD_H
+
+#include <stddef.h>
+
+typedef struct rl_rod rl_rod;
+
+/* Bending a1, a2, twist a3 (pN um^2); shear b1, b2, stretch b3 (pN). */
+typedef struct rl_moduli {
+  double a[3];
+  double b[3];
+} rl_moduli;
+
+/* Energy split of model.md "Energy", in fJ. */
+typedef struct rl_energy {
+  double bend, twist, shear, stretch, tether, total;
+} rl_energy;
+
+/* Helical bending wave, Eq. 4.11:
+   Omega = (kappa1 cos(tau(s+sigma t)), -kappa2 sin(tau(s+sigma t)), 0). */
+typedef struct rl_wave {
+  double kappa1, kappa2, tau, sigma;
+} rl_wave;
+
+/* A user Omega(s,t). Returns 0, or non-zero to abort the step (the caller
+   keeps its own error message in ctx). */
+typedef int (*rl_omega_fn)(void *ctx, double s, double t, double omega[3]);
+
+typedef enum rl_omega_kind {
+  RL_OMEGA_CONST,
+  RL_OMEGA_WAVE,
+  RL_OMEGA_FN
+} rl_omega_kind;
+
+typedef struct rl_tether {
+  size_t node;
+  double stiffness;
+  double anchor[3];
+} rl_tether;
+
+/* Error codes shared by the rod and the simulation. */
+enum {
+  RL_OK = 0,
+  RL_EINVAL = 1,     /* bad argument */
+  RL_ENOMEM = 2,
+  RL_ECALLBACK = 3,  /* an Omega callback failed */
+  RL_EUNSTABLE = 4,  /* the run blew up */
+  RL_EINTERRUPT = 5  /* interrupted (SIGINT) */
+};
+
+/* Shapes. n >= 2 nodes, ds > 0. NULL on bad arguments or no memory. */
+rl_rod *rl_rod_new_straight(size_t n, double ds, double perturb); /* Eq. 4.1 */
+rl_rod *rl_rod_new_helix(size_t n, double ds, double radius, double rise); /* Eq. 4.10 */
+/* x: n xyz triples; frames: n times (D1, D2, D3), 9 doubles per node, each
+   frame orthonormal and right-handed to 1e-8, else NULL. */
+rl_rod *rl_rod_new_points(size_t n, double ds, const double *x,
+                          const double *frames);
+void rl_rod_free(rl_rod *rod);
+
+size_t rl_rod_n(const rl_rod *rod);
+double rl_rod_ds(const rl_rod *rod);
+/* State: n xyz triples; n frames of 9 doubles (D1 xyz, D2 xyz, D3 xyz). */
+const double *rl_rod_positions(const rl_rod *rod);
+const double *rl_rod_frames(const rl_rod *rod);
+double *rl_rod_positions_mut(rl_rod *rod);
+double *rl_rod_frames_mut(rl_rod *rod);
+
+/* Defaults: Table 4.2 (a = 3.5e-3, b = 0.8), Omega = 0, no tether. */
+int rl_rod_set_moduli(rl_rod *rod, const rl_moduli *mod);
+rl_moduli rl_rod_moduli(const rl_rod *rod);
+
+void rl_rod_set_omega_const(rl_rod *rod, const double omega[3]);
+void rl_rod_set_omega_wave(rl_rod *rod, const rl_wave *wave);
+void rl_rod_set_omega_fn(rl_rod *rod, rl_omega_fn fn, void *ctx);
+rl_omega_kind rl_rod_omega_kind(const rl_rod *rod);
+/* Omega at arc length s (from node 0) and time t. */
+int rl_rod_omega(const rl_rod *rod, double s, double t, double omega[3]);
+const rl_wave *rl_rod_wave(const rl_rod *rod);       /* NULL unless RL_OMEGA_WAVE */
+const double *rl_rod_omega_const(const rl_rod *rod); /* NULL unless RL_OMEGA_CONST */
+
+/* Hookean tether S (P - X_node) added to g_node (Eq. 4.6). */
+int rl_rod_add_tether(rl_rod *rod, size_t node, double stiffness,
+                      const double anchor[3]);
+size_t rl_rod_ntethers(const rl_rod *rod);
+const rl_tether *rl_rod_tether(const rl_rod *rod, size_t i);
+
+/*
+** Point force g and torque m each node applies to the fluid at time t (n xyz
+** triples each, overwritten), and the energy split (may be NULL).
+** Returns RL_OK or RL_ECALLBACK.
+*/
+int rl_rod_forces(rl_rod *rod, double t, double *g, double *m, rl_energy *e);
+
+/* Energy of each segment k (nodes k, k+1) at time t: 4 doubles per segment,
+   bend, twist, shear, stretch (fJ); n-1 segments. Returns RL_OK or RL_ECALLBACK. */
+int rl_rod_segment_energy(const rl_rod *rod, double t, double *eseg);
+
+/* The half-point frame of segment k (between nodes k and k+1), 9 doubles. */
+void rl_rod_half_frame(const rl_rod *rod, size_t k, double dh[9]);
+
+/* Rotate frame k by angle |w| dt about w/|w| (Rodrigues, Eq. 3.30). */
+void rl_frame_rotate(double d[9], const double w[3], double dt);
+
+#endif
