@@ -1,0 +1,41 @@
+/*
+** HDF5 output of a run (layout in docs/output.md): one file per run, chunked
+** extendible datasets appended at each output step and flushed, so a killed
+** run leaves a readable file.
+*/
+#ifndef RL_H5OUT_H
+#define RL_H5OUT_H
+
+#include <stddef.h>
+
+#include "step/sim.h"
+
+typedef struct rl_h5 rl_h5;
+
+/* Run metadata written as attributes of the root group. */
+typedef struct rl_h5_meta {
+  const char *scenario_path;   /* may be NULL */
+  const char *scenario_source; /* full text of the script, may be NULL */
+  const char *command_line;    /* may be NULL */
+  /* Script parameters (rodlab.arg) as "name" -> "value" strings, may be 0. */
+  size_t nparams;
+  const char *const *param_names;
+  const char *const *param_values;
+} rl_h5_meta;
+
+/*
+** Create path and write the run's parameters (sim, every rod: n, ds, moduli,
+** Omega, tethers), the metadata, the rodlab version and git revision.
+** Refuses an existing file unless overwrite. NULL on failure, with a message
+** in err.
+*/
+rl_h5 *rl_h5_create(const char *path, int overwrite, rl_sim *sim,
+                    const rl_h5_meta *meta, char *err, size_t errlen);
+/* Append the sim's current state as one output step; flushes the file. */
+int rl_h5_append(rl_h5 *h, rl_sim *sim, char *err, size_t errlen);
+long rl_h5_records(const rl_h5 *h);
+/* Record why the run stopped (attribute), write the ParaView XDMF sidecar
+   (path with .xdmf), close. h may be NULL. */
+int rl_h5_close(rl_h5 *h, const char *stop_reason, char *err, size_t errlen);
+
+#endif
