@@ -22,6 +22,8 @@ struct rl_rod {
   void *omega_ctx;
   rl_tether *tethers;
   size_t ntethers;
+  double *seg_s;     /* n-1 arc lengths s_{k+1/2} */
+  double *seg_omega; /* n-1 Omega triples of the current evaluation */
 };
 
 static double dot3(const double *a, const double *b) {
@@ -42,10 +44,13 @@ static rl_rod *rod_alloc(size_t n, double ds) {
   rod->ds = ds;
   rod->x = malloc(3 * n * sizeof *rod->x);
   rod->d = malloc(9 * n * sizeof *rod->d);
-  if (!rod->x || !rod->d) {
+  rod->seg_s = malloc((n - 1) * sizeof *rod->seg_s);
+  rod->seg_omega = malloc(3 * (n - 1) * sizeof *rod->seg_omega);
+  if (!rod->x || !rod->d || !rod->seg_s || !rod->seg_omega) {
     rl_rod_free(rod);
     return NULL;
   }
+  for (size_t k = 0; k + 1 < n; k++) rod->seg_s[k] = ((double)k + 0.5) * ds; /* s_{k+1/2} */
   for (int i = 0; i < 3; i++) {
     rod->mod.a[i] = 3.5e-3; /* Table 4.2 */
     rod->mod.b[i] = 0.8;
@@ -59,6 +64,8 @@ void rl_rod_free(rl_rod *rod) {
   free(rod->x);
   free(rod->d);
   free(rod->tethers);
+  free(rod->seg_s);
+  free(rod->seg_omega);
   free(rod);
 }
 
@@ -185,21 +192,40 @@ const double *rl_rod_omega_const(const rl_rod *rod) {
   return rod->omega_kind == RL_OMEGA_CONST ? rod->omega : NULL;
 }
 
+static void wave_omega(const rl_wave *w, double s, double t, double om[3]) {
+  double ph = w->tau * (s + w->sigma * t); /* Eq. 4.11 */
+  om[0] = w->kappa1 * cos(ph);
+  om[1] = -w->kappa2 * sin(ph);
+  om[2] = 0;
+}
+
 int rl_rod_omega(const rl_rod *rod, double s, double t, double om[3]) {
   switch (rod->omega_kind) {
   case RL_OMEGA_CONST:
     memcpy(om, rod->omega, 3 * sizeof(double));
     return RL_OK;
-  case RL_OMEGA_WAVE: {
-    const rl_wave *w = &rod->wave;
-    double ph = w->tau * (s + w->sigma * t); /* Eq. 4.11 */
-    om[0] = w->kappa1 * cos(ph);
-    om[1] = -w->kappa2 * sin(ph);
-    om[2] = 0;
+  case RL_OMEGA_WAVE:
+    wave_omega(&rod->wave, s, t, om);
     return RL_OK;
-  }
   case RL_OMEGA_FN:
-    return rod->omega_fn(rod->omega_ctx, s, t, om) ? RL_ECALLBACK : RL_OK;
+    return rod->omega_fn(rod->omega_ctx, 1, &s, t, om) ? RL_ECALLBACK : RL_OK;
+  }
+  return RL_EINVAL;
+}
+
+/* Omega at every s_{k+1/2} into seg_omega. */
+static int fill_omega(rl_rod *rod, double t) {
+  size_t ns = rod->n - 1;
+  double *om = rod->seg_omega;
+  switch (rod->omega_kind) {
+  case RL_OMEGA_CONST:
+    for (size_t k = 0; k < ns; k++) memcpy(om + 3 * k, rod->omega, 3 * sizeof(double));
+    return RL_OK;
+  case RL_OMEGA_WAVE:
+    for (size_t k = 0; k < ns; k++) wave_omega(&rod->wave, rod->seg_s[k], t, om + 3 * k);
+    return RL_OK;
+  case RL_OMEGA_FN:
+    return rod->omega_fn(rod->omega_ctx, ns, rod->seg_s, t, om) ? RL_ECALLBACK : RL_OK;
   }
   return RL_EINVAL;
 }
@@ -291,8 +317,10 @@ void rl_rod_half_frame(const rl_rod *rod, size_t k, double dh[9]) {
 }
 
 /* g, m and eseg may each be NULL. */
-static int forces(const rl_rod *rod, double t, double *g, double *m,
+static int forces(rl_rod *rod, double t, double *g, double *m,
                   rl_energy *e, double *eseg) {
+  int rc = fill_omega(rod, t);
+  if (rc) return rc;
   const size_t n = rod->n;
   const double ds = rod->ds;
   const double *a = rod->mod.a, *b = rod->mod.b;
@@ -304,9 +332,7 @@ static int forces(const rl_rod *rod, double t, double *g, double *m,
     const double *x0 = rod->x + 3 * k, *x1 = x0 + 3;
     double dh[9];
     half_frame(d0, d1, dh);
-    double om[3];
-    int rc = rl_rod_omega(rod, ((double)k + 0.5) * ds, t, om); /* s_{k+1/2} */
-    if (rc) return rc;
+    const double *om = rod->seg_omega + 3 * k;
     double dx[3] = {x1[0] - x0[0], x1[1] - x0[1], x1[2] - x0[2]};
     double gam[3], kap[3], dd[3];
     for (int i = 0; i < 3; i++) gam[i] = dot3(dh + 3 * i, dx) / ds - (i == 2);
@@ -376,7 +402,7 @@ int rl_rod_forces(rl_rod *rod, double t, double *g, double *m, rl_energy *e) {
   return forces(rod, t, g, m, e, NULL);
 }
 
-int rl_rod_segment_energy(const rl_rod *rod, double t, double *eseg) {
+int rl_rod_segment_energy(rl_rod *rod, double t, double *eseg) {
   return forces(rod, t, NULL, NULL, NULL, eseg);
 }
 

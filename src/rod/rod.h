@@ -27,9 +27,12 @@ typedef struct rl_wave {
   double kappa1, kappa2, tau, sigma;
 } rl_wave;
 
-/* A user Omega(s,t). Returns 0, or non-zero to abort the step (the caller
-   keeps its own error message in ctx). */
-typedef int (*rl_omega_fn)(void *ctx, double s, double t, double omega[3]);
+/* A user Omega(s,t) at n arc lengths s[i] and one time t, into omega[3i..3i+2]:
+   one call per evaluation of the rod, so a scripted Omega pays its call
+   overhead once. Returns 0, or non-zero to abort (the callback keeps its own
+   error message in ctx). */
+typedef int (*rl_omega_fn)(void *ctx, size_t n, const double *s, double t,
+                           double *omega);
 
 typedef enum rl_omega_kind {
   RL_OMEGA_CONST,
@@ -98,7 +101,7 @@ int rl_rod_forces(rl_rod *rod, double t, double *g, double *m, rl_energy *e);
 
 /* Energy of each segment k (nodes k, k+1) at time t: 4 doubles per segment,
    bend, twist, shear, stretch (fJ); n-1 segments. Returns RL_OK or RL_ECALLBACK. */
-int rl_rod_segment_energy(const rl_rod *rod, double t, double *eseg);
+int rl_rod_segment_energy(rl_rod *rod, double t, double *eseg);
 
 /* The half-point frame of segment k (between nodes k and k+1), 9 doubles. */
 void rl_rod_half_frame(const rl_rod *rod, size_t k, double dh[9]);
