@@ -34,6 +34,9 @@ rl_h5 *rl_h5_create(const char *path, int overwrite, rl_sim *sim,
 /* Append the sim's current state as one output step; flushes the file. */
 int rl_h5_append(rl_h5 *h, rl_sim *sim, char *err, size_t errlen);
 long rl_h5_records(const rl_h5 *h);
+/* The run's step count when it stopped, if past the last record; written at
+   close as the attribute final_step (default: the step of the last record). */
+void rl_h5_set_final_step(rl_h5 *h, long steps);
 /* Record why the run stopped (attribute), write the ParaView XDMF sidecar
    (path with .xdmf), close. h may be NULL. */
 int rl_h5_close(rl_h5 *h, const char *stop_reason, char *err, size_t errlen);

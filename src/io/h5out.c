@@ -1,0 +1,605 @@
+/*
+** HDF5 output of a run (layout in docs/output.md). Every series is a chunked
+** dataset, unlimited along the record axis, extended by one record per
+** rl_h5_append and flushed, so a killed run leaves every completed record.
+** The file uses the 1.8 format (superblock 2): it has no "open for writing"
+** flag that would make a killed run's file unreadable without h5clear.
+*/
+#include <errno.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <hdf5.h>
+
+#include "io/h5out.h"
+#include "version.h"
+
+#define NCOMP 6 /* energy components, in this order */
+static const char *const energy_names[NCOMP] = {
+  "bend", "twist", "shear", "stretch", "tether", "total"
+};
+
+typedef struct rod_out {
+  size_t n;
+  hid_t positions, frames, velocities;
+  hid_t energy[NCOMP];
+} rod_out;
+
+struct rl_h5 {
+  hid_t file;
+  char *path;
+  long records;
+  long final_step; /* written at close */
+  size_t nrods;
+  hid_t time, step;
+  hid_t energy[NCOMP];
+  rod_out *rods;
+  rl_energy *per_rod; /* scratch for rl_sim_energy */
+};
+
+
+/* The innermost message of the HDF5 error stack: the most specific one. */
+static herr_t first_error(unsigned n, const H5E_error2_t *e, void *ud) {
+  if (n == 0 && e->desc) snprintf(ud, 160, "%s", e->desc);
+  return 0;
+}
+
+static int fail(char *err, size_t errlen, const char *fmt, ...) {
+  char detail[160] = "";
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, first_error, detail);
+  H5Eclear2(H5E_DEFAULT);
+  if (err && errlen) {
+    va_list ap;
+    va_start(ap, fmt);
+    int len = vsnprintf(err, errlen, fmt, ap);
+    va_end(ap);
+    if (detail[0] && len >= 0 && (size_t)len < errlen)
+      snprintf(err + len, errlen - len, " (HDF5: %s)", detail);
+  }
+  return -1;
+}
+
+/* Attributes. */
+
+static int attr_write(hid_t obj, const char *name, hid_t type, hid_t space,
+                      const void *buf) {
+  hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  if (a < 0) return -1;
+  herr_t rc = H5Awrite(a, type, buf);
+  H5Aclose(a);
+  return rc < 0 ? -1 : 0;
+}
+
+static int attr_doubles(hid_t obj, const char *name, const double *v, hsize_t len) {
+  hid_t space = len == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &len, NULL);
+  if (space < 0) return -1;
+  int rc = attr_write(obj, name, H5T_NATIVE_DOUBLE, space, v);
+  H5Sclose(space);
+  return rc;
+}
+
+static int attr_double(hid_t obj, const char *name, double v) {
+  return attr_doubles(obj, name, &v, 1);
+}
+
+static int attr_long(hid_t obj, const char *name, long long v) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  if (space < 0) return -1;
+  int rc = attr_write(obj, name, H5T_NATIVE_LLONG, space, &v);
+  H5Sclose(space);
+  return rc;
+}
+
+/* A fixed-length, NUL-terminated UTF-8 string: what h5py and h5dump show as
+   a plain string. */
+static int attr_string(hid_t obj, const char *name, const char *s) {
+  if (!s) s = "";
+  hid_t type = H5Tcopy(H5T_C_S1);
+  if (type < 0) return -1;
+  int rc = -1;
+  hid_t space = H5Screate(H5S_SCALAR);
+  if (space >= 0 && H5Tset_size(type, strlen(s) + 1) >= 0 &&
+      H5Tset_strpad(type, H5T_STR_NULLTERM) >= 0 &&
+      H5Tset_cset(type, H5T_CSET_UTF8) >= 0)
+    rc = attr_write(obj, name, type, space, s);
+  if (space >= 0) H5Sclose(space);
+  H5Tclose(type);
+  return rc;
+}
+
+/* Extendible datasets. */
+
+/*
+** A dataset [0][row...] unlimited along the first axis, with a "units"
+** attribute. Chunks hold about 64 KiB of records (at least one).
+*/
+static hid_t series_create(hid_t loc, const char *name, hid_t type, int rank,
+                           const hsize_t *row, const char *units) {
+  hsize_t dims[4] = {0}, maxdims[4] = {H5S_UNLIMITED}, chunk[4];
+  hsize_t rowlen = 1;
+  for (int i = 1; i < rank; i++) {
+    dims[i] = maxdims[i] = chunk[i] = row[i - 1];
+    rowlen *= row[i - 1];
+  }
+  chunk[0] = 8192 / rowlen > 0 ? 8192 / rowlen : 1;
+  hid_t d = -1;
+  hid_t space = H5Screate_simple(rank, dims, maxdims);
+  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  if (space >= 0 && dcpl >= 0 && H5Pset_chunk(dcpl, rank, chunk) >= 0)
+    d = H5Dcreate2(loc, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  if (dcpl >= 0) H5Pclose(dcpl);
+  if (space >= 0) H5Sclose(space);
+  if (d >= 0 && attr_string(d, "units", units) < 0) {
+    H5Dclose(d);
+    d = -1;
+  }
+  return d;
+}
+
+/* Write one record (index rec) of a series created by series_create. */
+static int series_append(hid_t d, hid_t memtype, hsize_t rec, const void *buf) {
+  hsize_t dims[4], start[4] = {0}, count[4];
+  hid_t fspace = H5Dget_space(d);
+  if (fspace < 0) return -1;
+  int rank = H5Sget_simple_extent_ndims(fspace);
+  H5Sget_simple_extent_dims(fspace, dims, NULL);
+  H5Sclose(fspace);
+  if (rank < 1 || rank > 4) return -1;
+  dims[0] = rec + 1;
+  if (H5Dset_extent(d, dims) < 0) return -1;
+  memcpy(count, dims, sizeof count);
+  start[0] = rec;
+  count[0] = 1;
+  int rc = -1;
+  fspace = H5Dget_space(d);
+  hid_t mspace = H5Screate_simple(rank, count, NULL);
+  if (fspace >= 0 && mspace >= 0 &&
+      H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
+      H5Dwrite(d, memtype, mspace, fspace, H5P_DEFAULT, buf) >= 0)
+    rc = 0;
+  if (mspace >= 0) H5Sclose(mspace);
+  if (fspace >= 0) H5Sclose(fspace);
+  return rc;
+}
+
+/* Energy datasets bend..total under group `energy` of loc. */
+static int energy_create(hid_t loc, hid_t ids[NCOMP]) {
+  hid_t g = H5Gcreate2(loc, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (g < 0) return -1;
+  int rc = 0;
+  for (int c = 0; c < NCOMP && rc == 0; c++) {
+    ids[c] = series_create(g, energy_names[c], H5T_IEEE_F64LE, 1, NULL, "fJ");
+    if (ids[c] < 0) rc = -1;
+  }
+  H5Gclose(g);
+  return rc;
+}
+
+static int energy_append(hid_t ids[NCOMP], hsize_t rec, const rl_energy *e) {
+  const double v[NCOMP] = {e->bend, e->twist, e->shear, e->stretch, e->tether, e->total};
+  for (int c = 0; c < NCOMP; c++)
+    if (series_append(ids[c], H5T_NATIVE_DOUBLE, rec, &v[c]) < 0) return -1;
+  return 0;
+}
+
+/* Parameters. */
+
+static int write_sim_attrs(hid_t file, rl_sim *sim, const rl_h5_meta *meta) {
+  rl_sim_params p = rl_sim_params_get(sim);
+  char created[32];
+  time_t now = time(NULL);
+  struct tm tm;
+  strftime(created, sizeof created, "%Y-%m-%dT%H:%M:%SZ", gmtime_r(&now, &tm));
+  if (attr_double(file, "mu", p.mu) < 0 || attr_double(file, "eps", p.eps) < 0 ||
+      attr_double(file, "dt", p.dt) < 0 ||
+      attr_long(file, "nrods", (long long)rl_sim_nrods(sim)) < 0 ||
+      attr_string(file, "mu_units", "g um^-1 s^-1") < 0 ||
+      attr_string(file, "eps_units", "um") < 0 ||
+      attr_string(file, "dt_units", "s") < 0 ||
+      attr_string(file, "rodlab_version", RL_VERSION) < 0 ||
+      attr_string(file, "git_rev", RL_GIT_REV) < 0 ||
+      attr_string(file, "created", created) < 0 ||
+      attr_string(file, "stop_reason", "running") < 0)
+    return -1;
+  rl_h5_meta none = {0};
+  if (!meta) meta = &none;
+  if (attr_string(file, "scenario_path", meta->scenario_path) < 0 ||
+      attr_string(file, "scenario_source", meta->scenario_source) < 0 ||
+      attr_string(file, "command_line", meta->command_line) < 0)
+    return -1;
+  /* Script parameters as string attributes of /params, one per name. */
+  hid_t g = H5Gcreate2(file, "params", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (g < 0) return -1;
+  int rc = 0;
+  for (size_t i = 0; i < meta->nparams && rc == 0; i++)
+    rc = attr_string(g, meta->param_names[i], meta->param_values[i]);
+  H5Gclose(g);
+  return rc;
+}
+
+static int write_rod_attrs(hid_t g, const rl_rod *rod) {
+  rl_moduli mod = rl_rod_moduli(rod);
+  static const char *const a_names[3] = {"a1", "a2", "a3"};
+  static const char *const b_names[3] = {"b1", "b2", "b3"};
+  if (attr_long(g, "n", (long long)rl_rod_n(rod)) < 0 ||
+      attr_double(g, "ds", rl_rod_ds(rod)) < 0)
+    return -1;
+  for (int i = 0; i < 3; i++)
+    if (attr_double(g, a_names[i], mod.a[i]) < 0 ||
+        attr_double(g, b_names[i], mod.b[i]) < 0)
+      return -1;
+  switch (rl_rod_omega_kind(rod)) {
+  case RL_OMEGA_CONST:
+    if (attr_string(g, "omega_kind", "const") < 0 ||
+        attr_doubles(g, "omega", rl_rod_omega_const(rod), 3) < 0)
+      return -1;
+    break;
+  case RL_OMEGA_WAVE: {
+    const rl_wave *w = rl_rod_wave(rod);
+    if (attr_string(g, "omega_kind", "helical-wave") < 0 ||
+        attr_double(g, "kappa1", w->kappa1) < 0 ||
+        attr_double(g, "kappa2", w->kappa2) < 0 ||
+        attr_double(g, "tau", w->tau) < 0 || attr_double(g, "sigma", w->sigma) < 0)
+      return -1;
+    break;
+  }
+  case RL_OMEGA_FN:
+    if (attr_string(g, "omega_kind", "lua-function") < 0) return -1;
+    break;
+  }
+  size_t nt = rl_rod_ntethers(rod);
+  if (attr_long(g, "ntethers", (long long)nt) < 0) return -1;
+  if (nt == 0) return 0;
+  double *buf = malloc(5 * nt * sizeof *buf);
+  if (!buf) return -1;
+  double *node = buf, *stiff = buf + nt, *anchor = buf + 2 * nt;
+  for (size_t k = 0; k < nt; k++) {
+    const rl_tether *t = rl_rod_tether(rod, k);
+    node[k] = (double)(t->node + 1); /* 1-based, as in Lua */
+    stiff[k] = t->stiffness;
+    memcpy(anchor + 3 * k, t->anchor, sizeof t->anchor);
+  }
+  int rc = attr_doubles(g, "tether_node", node, nt) < 0 ||
+           attr_doubles(g, "tether_stiffness", stiff, nt) < 0 ||
+           attr_doubles(g, "tether_anchor", anchor, 3 * nt) < 0 ? -1 : 0;
+  free(buf);
+  return rc;
+}
+
+static void close_ids(rl_h5 *h) {
+  H5Dclose(h->time);
+  H5Dclose(h->step);
+  for (int c = 0; c < NCOMP; c++) H5Dclose(h->energy[c]);
+  for (size_t i = 0; h->rods && i < h->nrods; i++) {
+    rod_out *r = &h->rods[i];
+    H5Dclose(r->positions);
+    H5Dclose(r->frames);
+    H5Dclose(r->velocities);
+    for (int c = 0; c < NCOMP; c++) H5Dclose(r->energy[c]);
+  }
+}
+
+/* Frees h; the datasets and the file must already be closed or invalid. */
+static void free_h5(rl_h5 *h) {
+  free(h->rods);
+  free(h->per_rod);
+  free(h->path);
+  free(h);
+}
+
+static void abandon(rl_h5 *h) {
+  H5E_BEGIN_TRY {
+    close_ids(h);
+    H5Fclose(h->file);
+  } H5E_END_TRY;
+  free_h5(h);
+}
+
+/* Ids start invalid so that a partial setup can be closed in one place. */
+static void invalidate_ids(rl_h5 *h) {
+  h->file = h->time = h->step = -1;
+  for (int c = 0; c < NCOMP; c++) h->energy[c] = -1;
+  for (size_t i = 0; i < h->nrods; i++) {
+    rod_out *r = &h->rods[i];
+    r->positions = r->frames = r->velocities = -1;
+    for (int c = 0; c < NCOMP; c++) r->energy[c] = -1;
+  }
+}
+
+static int create_rod(rl_h5 *h, size_t i, const rl_rod *rod) {
+  rod_out *r = &h->rods[i];
+  char name[32];
+  snprintf(name, sizeof name, "rod%zu", i + 1);
+  hid_t g = H5Gcreate2(h->file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (g < 0) return -1;
+  r->n = rl_rod_n(rod);
+  const hsize_t vec[2] = {r->n, 3}, mat[3] = {r->n, 3, 3};
+  int rc = -1;
+  if (write_rod_attrs(g, rod) == 0 &&
+      (r->positions = series_create(g, "positions", H5T_IEEE_F64LE, 3, vec, "um")) >= 0 &&
+      (r->frames = series_create(g, "frames", H5T_IEEE_F64LE, 4, mat, "1")) >= 0 &&
+      (r->velocities = series_create(g, "velocities", H5T_IEEE_F64LE, 3, vec, "um/s")) >= 0 &&
+      energy_create(g, r->energy) == 0)
+    rc = 0;
+  H5Gclose(g);
+  return rc;
+}
+
+rl_h5 *rl_h5_create(const char *path, int overwrite, rl_sim *sim,
+                    const rl_h5_meta *meta, char *err, size_t errlen) {
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* errors come back as messages */
+  if (!overwrite && access(path, F_OK) == 0) {
+    snprintf(err, errlen,
+             "output file '%s' exists; remove it or allow overwriting it "
+             "(overwrite = true)", path);
+    return NULL;
+  }
+  rl_h5 *h = calloc(1, sizeof *h);
+  if (!h) {
+    snprintf(err, errlen, "no memory for output file '%s'", path);
+    return NULL;
+  }
+  h->nrods = rl_sim_nrods(sim);
+  h->rods = calloc(h->nrods, sizeof *h->rods);
+  h->per_rod = calloc(h->nrods, sizeof *h->per_rod);
+  h->path = malloc(strlen(path) + 1);
+  if (!h->rods || !h->per_rod || !h->path) {
+    free_h5(h);
+    snprintf(err, errlen, "no memory for output file '%s'", path);
+    return NULL;
+  }
+  strcpy(h->path, path);
+  invalidate_ids(h);
+
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  if (fapl >= 0 && H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18) >= 0)
+    h->file = H5Fcreate(path, overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL,
+                        H5P_DEFAULT, fapl);
+  if (fapl >= 0) H5Pclose(fapl);
+  if (h->file < 0) {
+    fail(err, errlen, "cannot create output file '%s'", path);
+    abandon(h);
+    return NULL;
+  }
+  if (write_sim_attrs(h->file, sim, meta) < 0) {
+    fail(err, errlen, "cannot write the parameters to '%s'", path);
+    abandon(h);
+    return NULL;
+  }
+  if ((h->time = series_create(h->file, "time", H5T_IEEE_F64LE, 1, NULL, "s")) < 0 ||
+      (h->step = series_create(h->file, "step", H5T_STD_I64LE, 1, NULL, "1")) < 0 ||
+      energy_create(h->file, h->energy) < 0) {
+    fail(err, errlen, "cannot create the datasets of '%s'", path);
+    abandon(h);
+    return NULL;
+  }
+  for (size_t i = 0; i < h->nrods; i++)
+    if (create_rod(h, i, rl_sim_rod(sim, i)) < 0) {
+      fail(err, errlen, "cannot create group /rod%zu in '%s'", i + 1, path);
+      abandon(h);
+      return NULL;
+    }
+  if (H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0) {
+    fail(err, errlen, "cannot write '%s'", path);
+    abandon(h);
+    return NULL;
+  }
+  return h;
+}
+
+/*
+** /time and /step are extended last: a record whose index is below the
+** length of /time is complete in every dataset, even if the process died
+** in the middle of an append.
+*/
+int rl_h5_append(rl_h5 *h, rl_sim *sim, char *err, size_t errlen) {
+  if (rl_sim_nrods(sim) != h->nrods) {
+    snprintf(err, errlen, "'%s' was created for %zu rods, the sim has %zu",
+             h->path, h->nrods, rl_sim_nrods(sim));
+    return -1;
+  }
+  rl_energy total;
+  const double *u = NULL;
+  if (rl_sim_energy(sim, &total, h->per_rod) != RL_OK ||
+      !(u = rl_sim_velocities(sim))) {
+    snprintf(err, errlen, "cannot write record %ld of '%s': %s", h->records,
+             h->path, rl_sim_error(sim));
+    return -1;
+  }
+  const hsize_t rec = (hsize_t)h->records;
+  for (size_t i = 0; i < h->nrods; i++) {
+    const rl_rod *rod = rl_sim_rod(sim, i);
+    rod_out *r = &h->rods[i];
+    if (rl_rod_n(rod) != r->n) {
+      snprintf(err, errlen, "rod %zu has %zu nodes, '%s' was created for %zu",
+               i + 1, rl_rod_n(rod), h->path, r->n);
+      return -1;
+    }
+    if (series_append(r->positions, H5T_NATIVE_DOUBLE, rec, rl_rod_positions(rod)) < 0 ||
+        series_append(r->frames, H5T_NATIVE_DOUBLE, rec, rl_rod_frames(rod)) < 0 ||
+        series_append(r->velocities, H5T_NATIVE_DOUBLE, rec, u) < 0 ||
+        energy_append(r->energy, rec, &h->per_rod[i]) < 0)
+      return fail(err, errlen, "cannot write record %ld of /rod%zu in '%s'",
+                  h->records, i + 1, h->path);
+    u += 3 * r->n;
+  }
+  const double t = rl_sim_time(sim);
+  const long long step = rl_sim_steps(sim);
+  if (energy_append(h->energy, rec, &total) < 0 ||
+      series_append(h->step, H5T_NATIVE_LLONG, rec, &step) < 0 ||
+      series_append(h->time, H5T_NATIVE_DOUBLE, rec, &t) < 0)
+    return fail(err, errlen, "cannot write record %ld in '%s'", h->records, h->path);
+  if (H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0)
+    return fail(err, errlen, "cannot flush '%s'", h->path);
+  h->records++;
+  if (step > h->final_step) h->final_step = step;
+  return 0;
+}
+
+long rl_h5_records(const rl_h5 *h) { return h->records; }
+
+void rl_h5_set_final_step(rl_h5 *h, long steps) { h->final_step = steps; }
+
+/* XDMF sidecar. */
+
+/* path with a trailing .h5 replaced by .xdmf, else .xdmf appended. */
+static char *xdmf_path(const char *path) {
+  size_t len = strlen(path);
+  if (len >= 3 && strcmp(path + len - 3, ".h5") == 0) len -= 3;
+  char *x = malloc(len + 6);
+  if (x) {
+    memcpy(x, path, len);
+    strcpy(x + len, ".xdmf");
+  }
+  return x;
+}
+
+/* Characters that XML attribute values and text cannot hold verbatim. */
+static void xml_escaped(FILE *f, const char *s) {
+  for (; *s; s++) {
+    switch (*s) {
+    case '&': fputs("&amp;", f); break;
+    case '<': fputs("&lt;", f); break;
+    case '>': fputs("&gt;", f); break;
+    case '"': fputs("&quot;", f); break;
+    default: fputc(*s, f);
+    }
+  }
+}
+
+/* One record (rec) of dataset h5name, [records][dims...], selected as
+   `count` (the per-record shape seen by ParaView). */
+static void xdmf_slab(FILE *f, const char *ind, const char *file, const char *h5name,
+                      long rec, long records, int rank, const hsize_t *row,
+                      const char *count) {
+  fprintf(f, "%s<DataItem ItemType=\"HyperSlab\" Dimensions=\"%s\" Type=\"HyperSlab\">\n",
+          ind, count);
+  fprintf(f, "%s  <DataItem Dimensions=\"3 %d\" Format=\"XML\">", ind, rank);
+  fprintf(f, "%ld", rec); /* start */
+  for (int i = 1; i < rank; i++) fputs(" 0", f);
+  for (int i = 0; i < rank; i++) fputs(" 1", f); /* stride */
+  fputs(" 1", f); /* count */
+  for (int i = 1; i < rank; i++) fprintf(f, " %llu", (unsigned long long)row[i - 1]);
+  fputs("</DataItem>\n", f);
+  fprintf(f, "%s  <DataItem Dimensions=\"%ld", ind, records);
+  for (int i = 1; i < rank; i++) fprintf(f, " %llu", (unsigned long long)row[i - 1]);
+  fprintf(f, "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">");
+  xml_escaped(f, file);
+  fprintf(f, ":%s</DataItem>\n%s</DataItem>\n", h5name, ind);
+}
+
+static void xdmf_rod(FILE *f, const rl_h5 *h, const char *file, size_t i, long rec) {
+  const size_t n = h->rods[i].n;
+  const hsize_t vec[2] = {n, 3};
+  char name[64], count[64];
+  const char *ind = "          ";
+  fprintf(f, "        <Grid Name=\"rod%zu\" GridType=\"Uniform\">\n", i + 1);
+  fprintf(f, "          <Topology TopologyType=\"Polyline\" NumberOfElements=\"1\" "
+             "NodesPerElement=\"%zu\">\n", n);
+  fprintf(f, "            <DataItem Dimensions=\"1 %zu\" NumberType=\"Int\" Format=\"XML\">", n);
+  for (size_t k = 0; k < n; k++) fprintf(f, k ? " %zu" : "%zu", k);
+  fputs("</DataItem>\n          </Topology>\n", f);
+  snprintf(count, sizeof count, "%zu 3", n);
+  fputs("          <Geometry GeometryType=\"XYZ\">\n", f);
+  snprintf(name, sizeof name, "/rod%zu/positions", i + 1);
+  xdmf_slab(f, "            ", file, name, rec, h->records, 3, vec, count);
+  fputs("          </Geometry>\n", f);
+  fprintf(f, "%s<Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n", ind);
+  snprintf(name, sizeof name, "/rod%zu/velocities", i + 1);
+  xdmf_slab(f, "            ", file, name, rec, h->records, 3, vec, count);
+  fprintf(f, "%s</Attribute>\n", ind);
+  /* D3, the tangent of the material frame: row 2 of each node's frame. */
+  fprintf(f, "%s<Attribute Name=\"D3\" AttributeType=\"Vector\" Center=\"Node\">\n", ind);
+  fprintf(f, "%s  <DataItem ItemType=\"HyperSlab\" Dimensions=\"%zu 3\" Type=\"HyperSlab\">\n",
+          ind, n);
+  fprintf(f, "%s    <DataItem Dimensions=\"3 4\" Format=\"XML\">%ld 0 2 0 1 1 1 1 1 %zu 1 3"
+             "</DataItem>\n", ind, rec, n);
+  fprintf(f, "%s    <DataItem Dimensions=\"%ld %zu 3 3\" NumberType=\"Float\" Precision=\"8\" "
+             "Format=\"HDF\">", ind, h->records, n);
+  xml_escaped(f, file);
+  fprintf(f, ":/rod%zu/frames</DataItem>\n%s  </DataItem>\n%s</Attribute>\n", i + 1, ind, ind);
+  for (int c = 0; c < NCOMP; c++) {
+    fprintf(f, "%s<Attribute Name=\"energy_%s\" AttributeType=\"Scalar\" Center=\"Grid\">\n",
+            ind, energy_names[c]);
+    snprintf(name, sizeof name, "/rod%zu/energy/%s", i + 1, energy_names[c]);
+    xdmf_slab(f, "            ", file, name, rec, h->records, 1, NULL, "1");
+    fprintf(f, "%s</Attribute>\n", ind);
+  }
+  fputs("        </Grid>\n", f);
+}
+
+/* A temporal collection of records, each a spatial collection of the rods
+   as polylines; the data stay in the .h5 (referenced by file name, so the
+   pair can be moved together). */
+static int write_xdmf(const rl_h5 *h, const double *times, char *err, size_t errlen) {
+  char *xpath = xdmf_path(h->path);
+  if (!xpath) {
+    snprintf(err, errlen, "no memory for the XDMF file of '%s'", h->path);
+    return -1;
+  }
+  FILE *f = fopen(xpath, "w");
+  if (!f) {
+    snprintf(err, errlen, "cannot write '%s': %s", xpath, strerror(errno));
+    free(xpath);
+    return -1;
+  }
+  const char *slash = strrchr(h->path, '/');
+  const char *file = slash ? slash + 1 : h->path;
+  fputs("<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+        "<Xdmf Version=\"3.0\">\n  <Domain>\n"
+        "    <Grid Name=\"run\" GridType=\"Collection\" CollectionType=\"Temporal\">\n", f);
+  for (long rec = 0; rec < h->records; rec++) {
+    fprintf(f, "      <Grid Name=\"record %ld\" GridType=\"Collection\" "
+               "CollectionType=\"Spatial\">\n", rec);
+    fprintf(f, "        <Time Value=\"%.17g\"/>\n", times[rec]);
+    for (size_t i = 0; i < h->nrods; i++) xdmf_rod(f, h, file, i, rec);
+    fputs("      </Grid>\n", f);
+  }
+  fputs("    </Grid>\n  </Domain>\n</Xdmf>\n", f);
+  int bad = ferror(f);
+  if (fclose(f) != 0 || bad) {
+    snprintf(err, errlen, "cannot write '%s': %s", xpath, strerror(errno));
+    free(xpath);
+    return -1;
+  }
+  free(xpath);
+  return 0;
+}
+
+static int read_times(rl_h5 *h, double **times, char *err, size_t errlen) {
+  *times = malloc((h->records ? h->records : 1) * sizeof **times);
+  if (!*times) {
+    snprintf(err, errlen, "no memory to close '%s'", h->path);
+    return -1;
+  }
+  if (h->records && H5Dread(h->time, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL,
+                            H5P_DEFAULT, *times) < 0) {
+    free(*times);
+    return fail(err, errlen, "cannot read /time back from '%s'", h->path);
+  }
+  return 0;
+}
+
+int rl_h5_close(rl_h5 *h, const char *stop_reason, char *err, size_t errlen) {
+  if (!h) return 0;
+  int rc = 0;
+  double *times = NULL;
+  if (H5Adelete(h->file, "stop_reason") < 0 ||
+      attr_string(h->file, "stop_reason", stop_reason ? stop_reason : "") < 0 ||
+      attr_long(h->file, "final_step", h->final_step) < 0 ||
+      attr_long(h->file, "records", h->records) < 0)
+    rc = fail(err, errlen, "cannot write the stop reason to '%s'", h->path);
+  if (rc == 0) rc = read_times(h, &times, err, errlen);
+  if (rc == 0) rc = write_xdmf(h, times, err, errlen);
+  free(times);
+  close_ids(h);
+  if (H5Fclose(h->file) < 0 && rc == 0)
+    rc = fail(err, errlen, "cannot close '%s'", h->path);
+  free_h5(h);
+  return rc;
+}

@@ -1,0 +1,55 @@
+/*
+** Reading rodlab output files (or any HDF5 file) back: members of a group,
+** numeric datasets as doubles, attributes as numbers or strings. The caller
+** owns every buffer, so a binding can use memory it manages itself. Every
+** function returns 0 (or a length) on success and -1 with a message naming
+** the file and the object in err.
+*/
+#ifndef RL_H5READ_H
+#define RL_H5READ_H
+
+#include <stddef.h>
+
+#define RL_H5_MAXRANK 8
+
+typedef struct rl_h5file rl_h5file;
+
+enum { RL_H5_GROUP, RL_H5_DATASET, RL_H5_OTHER };
+enum { RL_H5_NUMBER, RL_H5_STRING };
+
+rl_h5file *rl_h5file_open(const char *path, char *err, size_t errlen);
+void rl_h5file_close(rl_h5file *f); /* f may be NULL */
+const char *rl_h5file_path(const rl_h5file *f);
+/* Completed output records: the length of /time, or -1 if there is none. */
+long rl_h5file_records(rl_h5file *f);
+
+/* Members of a group, in name order. rl_h5file_member copies the name of
+   member idx into name (at most namelen bytes, NUL-terminated) and returns
+   its full length, like snprintf; kind may be NULL. */
+int rl_h5file_nmembers(rl_h5file *f, const char *group, size_t *count,
+                       char *err, size_t errlen);
+long rl_h5file_member(rl_h5file *f, const char *group, size_t idx, char *name,
+                      size_t namelen, int *kind, char *err, size_t errlen);
+
+/* Shape of a numeric dataset (rank 0 for a scalar) and its contents as
+   doubles, row-major; count must be the product of the dims. */
+int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
+                   size_t dims[RL_H5_MAXRANK], char *err, size_t errlen);
+int rl_h5file_read(rl_h5file *f, const char *dataset, double *buf, size_t count,
+                   char *err, size_t errlen);
+
+/* Attributes of a group or dataset, in name order (same conventions). */
+int rl_h5file_nattrs(rl_h5file *f, const char *obj, size_t *count, char *err,
+                     size_t errlen);
+long rl_h5file_attr_name(rl_h5file *f, const char *obj, size_t idx, char *name,
+                         size_t namelen, char *err, size_t errlen);
+/* kind RL_H5_NUMBER: len numbers; RL_H5_STRING: a string of len bytes. */
+int rl_h5file_attr_info(rl_h5file *f, const char *obj, const char *name, int *kind,
+                        size_t *len, char *err, size_t errlen);
+int rl_h5file_attr_numbers(rl_h5file *f, const char *obj, const char *name,
+                           double *buf, size_t len, char *err, size_t errlen);
+/* buflen must be at least len + 1 from rl_h5file_attr_info. */
+int rl_h5file_attr_string(rl_h5file *f, const char *obj, const char *name,
+                          char *buf, size_t buflen, char *err, size_t errlen);
+
+#endif
