@@ -1,0 +1,171 @@
+-- Shared pieces of the thesis scenarios (scenarios/thesis/*.lua): the
+-- standard parameters, command-line overrides, and one runner per kind of
+-- simulation. Each runner returns a plain result table that the scenario
+-- returns to its caller (rodlab report) and prints.
+local helix = require("rodlab.helix")
+local analysis = require("rodlab.analysis")
+
+local thesis = {}
+
+-- Tables 4.1, 4.2, 4.9. mu = 8.9e-8: see thesis-simulations.md, reading 1.
+thesis.standard = {
+  n = 100, ds = 0.1, dt = 1e-7, eps = 0.5, mu = 8.9e-8,
+  a1 = 3.5e-3, a2 = 3.5e-3, a3 = 3.5e-3, b1 = 0.8, b2 = 0.8, b3 = 0.8,
+}
+
+-- The two stable readings of the tethered runs (reading 2).
+thesis.readings = {
+  a = { mu = 8.9e-7, S = 50, note = "mu = 8.9e-7 as Table 4.7 prints, point force S = 50" },
+  b = { mu = 8.9e-8, S = 5, note = "mu = 8.9e-8, tether in the force density: S ds = 5" },
+}
+
+-- Wall clock in seconds (os.clock is CPU time, which counts both threads).
+function thesis.now()
+  local p = io.popen("date +%s.%N")
+  local s = p and p:read("l")
+  if p then p:close() end
+  return tonumber(s) or os.time()
+end
+
+-- Parameters: each key of defaults, overridden by name=value on the command
+-- line (rodlab.arg, which insists on the default's type).
+function thesis.params(defaults)
+  local P = {}
+  for k, v in pairs(defaults) do P[k] = rodlab.arg(k, v) end
+  return P
+end
+
+-- A comma-separated list parameter ("1.5,3.5") or a single number.
+function thesis.list(name, default)
+  local given = rodlab.args()[name]
+  local v = given ~= nil and rodlab.arg(name) or default
+  if type(v) == "number" then return { v } end
+  local out = {}
+  for item in tostring(v):gmatch("[^,]+") do
+    out[#out + 1] = tonumber(item) or item
+  end
+  return out
+end
+
+local function moduli(P)
+  return { a1 = P.a1, a2 = P.a2, a3 = P.a3, b1 = P.b1, b2 = P.b2, b3 = P.b3 }
+end
+
+-- Output options of sim:run for file `path`, or none if path is "".
+local function output(opts, path, every)
+  if path and path ~= "" then
+    os.remove(path) -- a scenario rerun replaces its own file
+    os.remove((path:gsub("%.h5$", "") .. ".xdmf"))
+    opts.output, opts.every = path, every
+  end
+  return opts
+end
+
+-- Run sim:run under pcall: a blow-up is a result, not a crash.
+local function run(sim, opts)
+  local t0 = thesis.now()
+  local ok, why = pcall(sim.run, sim, opts)
+  return { ok = ok, reason = ok and tostring(why) or nil, error = not ok and tostring(why) or nil,
+           wall = thesis.now() - t0 }
+end
+
+local function energy_table(e)
+  return { total = e.total, bend = e.bend, twist = e.twist, shear = e.shear,
+           stretch = e.stretch, tether = e.tether }
+end
+
+-- Section 4.1: a free straight rod with constant Omega relaxing until the
+-- total energy is at or below P.stop fJ (checked after every step).
+-- Returns { steps = completed, thesis_steps = completed + 1, t, energy, fit }.
+function thesis.relax(P, path)
+  local rod = rodlab.rod { n = P.n, ds = P.ds }
+  rod:moduli(moduli(P))
+  rod:intrinsic { P.k1, P.k2, P.k3 }
+  local sim = rodlab.sim { rods = { rod }, mu = P.mu, eps = P.eps, dt = P.dt }
+  local r = run(sim, output({ steps = P.max_steps, stop = { energy_below = P.stop },
+                              check_every = 1 }, path, P.every))
+  r.steps, r.t = sim.steps, sim.t
+  r.thesis_steps = analysis.thesis_steps(sim.steps)
+  r.energy = energy_table(sim:energy())
+  r.stopped = r.energy.total <= P.stop
+  r.fit = helix.fit(rod:positions())
+  r.target_r, r.target_h = helix.to_rh(math.sqrt(P.k1 ^ 2 + P.k2 ^ 2), P.k3)
+  r.segments = rod:segment_energy(sim.t)
+  return r, sim, rod
+end
+
+-- Run sim to t_end (s), calling sample(sim) at the start and after every
+-- `every` steps (through sim:run's Lua stop function, which never stops the
+-- run itself). Writes path every `every` steps. Returns the run record.
+function thesis.sampled(sim, t_end, every, sample, path)
+  sample(sim)
+  local opts = output({ t_end = t_end, check_every = every,
+                        stop = function(s) sample(s); return false end }, path, every)
+  return run(sim, opts)
+end
+
+-- Track of nodes (list of indices) of one rod: returns a sampler for
+-- thesis.sampled and the table it fills: t, energy (total, bend, twist), and
+-- X[node] = { {x,y,z}, ... }.
+function thesis.tracker(rod, nodes)
+  local data = { t = {}, total = {}, bend = {}, twist = {}, tether = {}, X = {}, nodes = nodes }
+  for _, k in ipairs(nodes) do data.X[k] = {} end
+  local function sample(sim)
+    local pos = rod:positions()
+    local e = sim:energy()
+    local i = #data.t + 1
+    data.t[i], data.total[i], data.bend[i], data.twist[i] = sim.t, e.total, e.bend, e.twist
+    data.tether[i] = e.tether
+    for _, k in ipairs(nodes) do data.X[k][i] = pos[k] end
+  end
+  return sample, data
+end
+
+-- Output path of one case: outdir/name.h5, or "" (no file) if outdir is "".
+function thesis.path(outdir, name)
+  if outdir == "" then return "" end
+  os.execute("mkdir -p '" .. outdir .. "'")
+  return outdir .. "/" .. name .. ".h5"
+end
+
+-- One row of the reproduction report.
+function thesis.row(label, quantity, theirs, ours, unit, how, note)
+  return { label = label, quantity = quantity, thesis = theirs, ours = ours, unit = unit,
+           compare = how, note = note }
+end
+
+-- Tables 4.3-4.6: a sweep of the Section 4.1 relaxation over one modulus
+-- (spec.vary: the keys set to each value, times spec.scale). Reads the
+-- standard parameters, Omega and the stop criterion from the command line;
+-- values=v1,v2 restricts the sweep. Returns the scenario's result table.
+function thesis.relax_sweep(spec)
+  local defaults = { k1 = 1, k2 = 0, k3 = math.pi / 2, stop = 1e-2, max_steps = 200000,
+                     every = 500, outdir = "runs" }
+  for k, v in pairs(thesis.standard) do defaults[k] = v end
+  local P = thesis.params(defaults)
+  local values = thesis.list("values", table.concat(spec.values, ","))
+  local published = {}
+  for i, v in ipairs(spec.values) do published[v] = spec.thesis[i] end
+  local result = { id = spec.id, title = spec.title, rows = {}, runs = {}, wall = 0 }
+  for _, v in ipairs(values) do
+    local Q = {}
+    for k, x in pairs(P) do Q[k] = x end
+    for _, key in ipairs(spec.vary) do Q[key] = v * spec.scale end
+    local name = string.format("%s_%s", spec.id, tostring(v))
+    local r = thesis.relax(Q, thesis.path(P.outdir, name))
+    result.wall = result.wall + r.wall
+    local label = string.format("%s = %g", table.concat(spec.vary, " = "), v * spec.scale)
+    local ours = r.stopped and r.thesis_steps or nil
+    local note = r.error or (not r.stopped and "did not reach the criterion in "
+      .. P.max_steps .. " steps") or nil
+    result.rows[#result.rows + 1] = thesis.row(label, "steps to E <= " .. P.stop .. " fJ (completed + 1)",
+      published[v], ours, "", "exact", note)
+    r.label, r.value = label, v
+    result.runs[#result.runs + 1] = r
+    print(string.format("%s  %-22s completed %6d  thesis convention %6d  published %s  E = %.4g fJ  %.2f s",
+      spec.id, label, r.steps, r.thesis_steps, tostring(published[v] or "-"), r.energy.total, r.wall))
+  end
+  return result
+end
+
+return thesis

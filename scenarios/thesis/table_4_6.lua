@@ -1,0 +1,15 @@
+-- Thesis Section 4.1, Table 4.6, Fig. 4.4 (f): the relaxation of Section 4.1
+-- (free straight rod, Omega = (1, 0, pi/2) um^-1) with the stretch modulus
+-- b3 varied: 0.4, 0.8, 1.2 pN. Reported: steps until total energy
+-- <= 1e-2 fJ, as completed steps + 1 (the thesis' iStep convention).
+-- Other parameters: n = 100, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
+-- a1 = a2 = a3 = 3.5e-3 pN um^2, b1 = b2 = 0.8 pN, free ends,
+-- mu = 8.9e-8 g um^-1 s^-1 (reading 1).
+--   rodlab run scenarios/thesis/table_4_6.lua values=1.2
+local thesis = require("rodlab.thesis")
+return thesis.relax_sweep {
+  id = "table_4_6", title = "Table 4.6: stretch modulus b3",
+  vary = { "b3" }, scale = 1,
+  values = { 0.4, 0.8, 1.2 },
+  thesis = { 5414, 5406, 5403 },
+}
