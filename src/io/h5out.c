@@ -116,7 +116,8 @@ static int attr_string(hid_t obj, const char *name, const char *s) {
 
 /*
 ** A dataset [0][row...] unlimited along the first axis, with a "units"
-** attribute. Chunks hold about 64 KiB of records (at least one).
+** attribute. Chunks hold about 16 KiB (at most 1024 records, at least one):
+** small enough that a short run gives a small file.
 */
 static hid_t series_create(hid_t loc, const char *name, hid_t type, int rank,
                            const hsize_t *row, const char *units) {
@@ -126,7 +127,9 @@ static hid_t series_create(hid_t loc, const char *name, hid_t type, int rank,
     dims[i] = maxdims[i] = chunk[i] = row[i - 1];
     rowlen *= row[i - 1];
   }
-  chunk[0] = 8192 / rowlen > 0 ? 8192 / rowlen : 1;
+  chunk[0] = 2048 / rowlen;
+  if (chunk[0] > 1024) chunk[0] = 1024;
+  if (chunk[0] < 1) chunk[0] = 1;
   hid_t d = -1;
   hid_t space = H5Screate_simple(rank, dims, maxdims);
   hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);

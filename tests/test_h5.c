@@ -1,0 +1,469 @@
+/*
+** HDF5 output round trip: write a two-rod run, read it back through the
+** reader (the C HDF5 API) and compare every value with the in-memory state,
+** bit for bit; the parameters as attributes; overwrite refusal; a writer
+** killed with SIGKILL leaves its completed records; the XDMF sidecar is
+** well-formed XML.
+*/
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "io/h5out.h"
+#include "io/h5read.h"
+#include "rod/rod.h"
+#include "step/sim.h"
+#include "version.h"
+
+#define N1 10
+#define N2 7
+#define RECORDS 4
+#define EVERY 3
+#define PI 3.14159265358979323846
+
+typedef struct run {
+  rl_rod *rods[2];
+  rl_sim *sim;
+} run;
+
+/* Rod 1: straight, Omega const (1, 0, pi/2). Rod 2: a helical wave and a
+   tether, 2 um away, so that both Omega kinds and the tethers are written. */
+static void run_new(run *r) {
+  const double omega[3] = {1, 0, PI / 2};
+  const rl_wave wave = {2.0, 1.5, 3.0, 50.0};
+  const double anchor[3] = {0.1, 2.0, -0.2};
+  r->rods[0] = rl_rod_new_straight(N1, 0.1, 0.01);
+  r->rods[1] = rl_rod_new_straight(N2, 0.12, 0.0);
+  rl_rod_set_omega_const(r->rods[0], omega);
+  rl_rod_set_omega_wave(r->rods[1], &wave);
+  rl_rod_add_tether(r->rods[1], 0, 0.5, anchor);
+  double *x = rl_rod_positions_mut(r->rods[1]);
+  for (size_t k = 0; k < N2; k++) x[3 * k + 1] += 2.0;
+  const rl_sim_params p = {8.9e-8, 0.5, 1e-7};
+  r->sim = rl_sim_new(&p, r->rods, 2);
+  rl_sim_set_threads(r->sim, 1);
+}
+
+static void run_free(run *r) {
+  rl_sim_free(r->sim);
+  rl_rod_free(r->rods[0]);
+  rl_rod_free(r->rods[1]);
+}
+
+/* What the file should hold for one record. */
+typedef struct record {
+  double time;
+  long step;
+  double x[2][3 * N1], d[2][9 * N1], u[3 * (N1 + N2)];
+  rl_energy total, per_rod[2];
+} record;
+
+static void snapshot(run *r, record *rec) {
+  rec->time = rl_sim_time(r->sim);
+  rec->step = rl_sim_steps(r->sim);
+  for (int i = 0; i < 2; i++) {
+    size_t n = rl_rod_n(r->rods[i]);
+    memcpy(rec->x[i], rl_rod_positions(r->rods[i]), 3 * n * sizeof(double));
+    memcpy(rec->d[i], rl_rod_frames(r->rods[i]), 9 * n * sizeof(double));
+  }
+  memcpy(rec->u, rl_sim_velocities(r->sim), sizeof rec->u);
+  rl_sim_energy(r->sim, &rec->total, rec->per_rod);
+}
+
+/* A whole dataset, with a check of its shape. */
+static double *read_dataset(rl_h5file *f, const char *name, int rank,
+                            const size_t *dims) {
+  char err[256];
+  int r;
+  size_t d[RL_H5_MAXRANK], count = 1;
+  if (rl_h5file_dims(f, name, &r, d, err, sizeof err) < 0) {
+    CHECK(0, "%s", err);
+    return NULL;
+  }
+  CHECK(r == rank, "%s has rank %d, expected %d", name, r, rank);
+  if (r != rank) return NULL;
+  for (int i = 0; i < r; i++) {
+    CHECK(d[i] == dims[i], "%s dim %d is %zu, expected %zu", name, i, d[i], dims[i]);
+    if (d[i] != dims[i]) return NULL;
+    count *= d[i];
+  }
+  double *buf = malloc((count ? count : 1) * sizeof *buf);
+  if (rl_h5file_read(f, name, buf, count, err, sizeof err) < 0) {
+    CHECK(0, "%s", err);
+    free(buf);
+    return NULL;
+  }
+  return buf;
+}
+
+static double attr_number(rl_h5file *f, const char *obj, const char *name) {
+  char err[256];
+  double v = NAN;
+  if (rl_h5file_attr_numbers(f, obj, name, &v, 1, err, sizeof err) < 0) CHECK(0, "%s", err);
+  return v;
+}
+
+/* The string attribute; the caller frees it. */
+static char *attr_string(rl_h5file *f, const char *obj, const char *name) {
+  char err[256];
+  int kind;
+  size_t len;
+  if (rl_h5file_attr_info(f, obj, name, &kind, &len, err, sizeof err) < 0) {
+    CHECK(0, "%s", err);
+    return calloc(1, 1);
+  }
+  CHECK(kind == RL_H5_STRING, "%s:%s is not a string", obj, name);
+  char *s = malloc(len + 1);
+  if (rl_h5file_attr_string(f, obj, name, s, len + 1, err, sizeof err) < 0) {
+    CHECK(0, "%s", err);
+    s[0] = '\0';
+  }
+  return s;
+}
+
+static void check_string_attr(rl_h5file *f, const char *obj, const char *name,
+                              const char *want) {
+  char *s = attr_string(f, obj, name);
+  CHECK(strcmp(s, want) == 0, "%s:%s = '%.60s', expected '%.60s'", obj, name, s, want);
+  free(s);
+}
+
+static int has_member(rl_h5file *f, const char *group, const char *name, int kind) {
+  char err[256], buf[64];
+  size_t count;
+  if (rl_h5file_nmembers(f, group, &count, err, sizeof err) < 0) return 0;
+  for (size_t i = 0; i < count; i++) {
+    int k;
+    if (rl_h5file_member(f, group, i, buf, sizeof buf, &k, err, sizeof err) >= 0 &&
+        strcmp(buf, name) == 0)
+      return k == kind;
+  }
+  return 0;
+}
+
+static const char *const energy_names[6] = {"bend", "twist", "shear",
+                                            "stretch", "tether", "total"};
+
+static double energy_part(const rl_energy *e, int c) {
+  const double v[6] = {e->bend, e->twist, e->shear, e->stretch, e->tether, e->total};
+  return v[c];
+}
+
+static void check_records(rl_h5file *f, const record *recs, long nrec) {
+  const size_t n[2] = {N1, N2};
+  const size_t dims1[1] = {(size_t)nrec};
+  double *t = read_dataset(f, "/time", 1, dims1);
+  double *st = read_dataset(f, "/step", 1, dims1);
+  for (long r = 0; t && st && r < nrec; r++) {
+    CHECK(t[r] == recs[r].time, "time[%ld] = %.17g, expected %.17g", r, t[r], recs[r].time);
+    CHECK(st[r] == (double)recs[r].step, "step[%ld] = %g, expected %ld", r, st[r],
+          recs[r].step);
+  }
+  free(t);
+  free(st);
+  char name[64];
+  for (int c = 0; c < 6; c++) {
+    snprintf(name, sizeof name, "/energy/%s", energy_names[c]);
+    double *e = read_dataset(f, name, 1, dims1);
+    for (long r = 0; e && r < nrec; r++)
+      CHECK(e[r] == energy_part(&recs[r].total, c), "%s[%ld] = %.17g", name, r, e[r]);
+    free(e);
+  }
+  size_t uoff = 0;
+  for (int i = 0; i < 2; i++) {
+    const size_t dv[3] = {(size_t)nrec, n[i], 3}, dm[4] = {(size_t)nrec, n[i], 3, 3};
+    snprintf(name, sizeof name, "/rod%d/positions", i + 1);
+    double *x = read_dataset(f, name, 3, dv);
+    snprintf(name, sizeof name, "/rod%d/frames", i + 1);
+    double *d = read_dataset(f, name, 4, dm);
+    snprintf(name, sizeof name, "/rod%d/velocities", i + 1);
+    double *u = read_dataset(f, name, 3, dv);
+    for (long r = 0; x && d && u && r < nrec; r++) {
+      int same_x = memcmp(x + r * 3 * n[i], recs[r].x[i], 3 * n[i] * sizeof *x) == 0;
+      int same_d = memcmp(d + r * 9 * n[i], recs[r].d[i], 9 * n[i] * sizeof *d) == 0;
+      int same_u = memcmp(u + r * 3 * n[i], recs[r].u + uoff, 3 * n[i] * sizeof *u) == 0;
+      CHECK(same_x, "rod %d positions of record %ld differ", i + 1, r);
+      CHECK(same_d, "rod %d frames of record %ld differ", i + 1, r);
+      CHECK(same_u, "rod %d velocities of record %ld differ", i + 1, r);
+    }
+    free(x);
+    free(d);
+    free(u);
+    for (int c = 0; c < 6; c++) {
+      snprintf(name, sizeof name, "/rod%d/energy/%s", i + 1, energy_names[c]);
+      double *e = read_dataset(f, name, 1, dims1);
+      for (long r = 0; e && r < nrec; r++)
+        CHECK(e[r] == energy_part(&recs[r].per_rod[i], c), "%s[%ld] = %.17g", name, r, e[r]);
+      free(e);
+    }
+    uoff += 3 * n[i];
+  }
+}
+
+static void check_attrs(rl_h5file *f, run *r, const char *source) {
+  char err[256];
+  CHECK(attr_number(f, "/", "mu") == 8.9e-8, "mu");
+  CHECK(attr_number(f, "/", "eps") == 0.5, "eps");
+  CHECK(attr_number(f, "/", "dt") == 1e-7, "dt");
+  CHECK(attr_number(f, "/", "nrods") == 2, "nrods");
+  CHECK(attr_number(f, "/", "records") == RECORDS, "records");
+  CHECK(attr_number(f, "/", "final_step") == rl_sim_steps(r->sim), "final_step");
+  check_string_attr(f, "/", "rodlab_version", RL_VERSION);
+  check_string_attr(f, "/", "git_rev", RL_GIT_REV);
+  check_string_attr(f, "/", "scenario_path", "scenarios/test.lua");
+  check_string_attr(f, "/", "scenario_source", source);
+  check_string_attr(f, "/", "command_line", "rodlab run scenarios/test.lua mu=8.9e-8");
+  check_string_attr(f, "/", "stop_reason", "steps done");
+  check_string_attr(f, "/params", "mu", "8.9e-8");
+  check_string_attr(f, "/params", "label", "a \"quoted\" <label>");
+  char *created = attr_string(f, "/", "created");
+  CHECK(strlen(created) == 20 && created[10] == 'T' && created[19] == 'Z',
+        "created = '%s'", created);
+  free(created);
+
+  for (int i = 0; i < 2; i++) {
+    char g[16];
+    snprintf(g, sizeof g, "/rod%d", i + 1);
+    rl_moduli mod = rl_rod_moduli(r->rods[i]);
+    CHECK(attr_number(f, g, "n") == (double)rl_rod_n(r->rods[i]), "%s n", g);
+    CHECK(attr_number(f, g, "ds") == rl_rod_ds(r->rods[i]), "%s ds", g);
+    const char *an[6] = {"a1", "a2", "a3", "b1", "b2", "b3"};
+    for (int k = 0; k < 3; k++) {
+      CHECK(attr_number(f, g, an[k]) == mod.a[k], "%s %s", g, an[k]);
+      CHECK(attr_number(f, g, an[k + 3]) == mod.b[k], "%s %s", g, an[k + 3]);
+    }
+  }
+  check_string_attr(f, "/rod1", "omega_kind", "const");
+  double omega[3];
+  CHECK(rl_h5file_attr_numbers(f, "/rod1", "omega", omega, 3, err, sizeof err) == 0, "%s", err);
+  CHECK(memcmp(omega, rl_rod_omega_const(r->rods[0]), sizeof omega) == 0, "omega differs");
+  CHECK(attr_number(f, "/rod1", "ntethers") == 0, "rod1 ntethers");
+  check_string_attr(f, "/rod2", "omega_kind", "helical-wave");
+  const rl_wave *w = rl_rod_wave(r->rods[1]);
+  CHECK(attr_number(f, "/rod2", "kappa1") == w->kappa1, "kappa1");
+  CHECK(attr_number(f, "/rod2", "kappa2") == w->kappa2, "kappa2");
+  CHECK(attr_number(f, "/rod2", "tau") == w->tau, "tau");
+  CHECK(attr_number(f, "/rod2", "sigma") == w->sigma, "sigma");
+  const rl_tether *t = rl_rod_tether(r->rods[1], 0);
+  CHECK(attr_number(f, "/rod2", "ntethers") == 1, "rod2 ntethers");
+  CHECK(attr_number(f, "/rod2", "tether_node") == (double)t->node + 1, "tether node is 1-based");
+  CHECK(attr_number(f, "/rod2", "tether_stiffness") == t->stiffness, "tether stiffness");
+  double anchor[3];
+  CHECK(rl_h5file_attr_numbers(f, "/rod2", "tether_anchor", anchor, 3, err, sizeof err) == 0,
+        "%s", err);
+  CHECK(memcmp(anchor, t->anchor, sizeof anchor) == 0, "tether anchor differs");
+
+  check_string_attr(f, "/time", "units", "s");
+  check_string_attr(f, "/rod1/positions", "units", "um");
+  check_string_attr(f, "/rod2/velocities", "units", "um/s");
+  check_string_attr(f, "/energy/total", "units", "fJ");
+  check_string_attr(f, "/rod2/energy/bend", "units", "fJ");
+
+  size_t nattrs = 0;
+  CHECK(rl_h5file_nattrs(f, "/rod1", &nattrs, err, sizeof err) == 0, "%s", err);
+  char name[64];
+  int found_ds = 0;
+  for (size_t k = 0; k < nattrs; k++)
+    if (rl_h5file_attr_name(f, "/rod1", k, name, sizeof name, err, sizeof err) >= 0 &&
+        strcmp(name, "ds") == 0)
+      found_ds = 1;
+  CHECK(nattrs >= 10 && found_ds, "/rod1 lists %zu attributes, ds found: %d", nattrs, found_ds);
+}
+
+/* Tags balance and every tag closes: enough to catch a broken writer. */
+static int xml_balanced(const char *s) {
+  const char *stack[64];
+  size_t lens[64];
+  int depth = 0;
+  while ((s = strchr(s, '<'))) {
+    const char *end = strchr(s, '>');
+    if (!end) return 0;
+    if (s[1] == '?' || s[1] == '!') {
+      s = end + 1;
+      continue;
+    }
+    int closing = s[1] == '/';
+    const char *name = s + 1 + closing;
+    size_t len = strcspn(name, " />");
+    if (closing) {
+      if (depth == 0 || lens[depth - 1] != len || strncmp(stack[depth - 1], name, len))
+        return 0;
+      depth--;
+    } else if (end[-1] != '/') {
+      if (depth == 64) return 0;
+      stack[depth] = name;
+      lens[depth++] = len;
+    }
+    s = end + 1;
+  }
+  return depth == 0;
+}
+
+static char *slurp(const char *path) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return NULL;
+  fseek(fp, 0, SEEK_END);
+  long len = ftell(fp);
+  rewind(fp);
+  char *s = malloc(len + 1);
+  s[fread(s, 1, len, fp)] = '\0';
+  fclose(fp);
+  return s;
+}
+
+static int count_of(const char *s, const char *what) {
+  int n = 0;
+  for (; (s = strstr(s, what)); s++) n++;
+  return n;
+}
+
+static void check_xdmf(const char *path) {
+  char *x = slurp(path);
+  CHECK(x != NULL, "no XDMF sidecar %s", path);
+  if (!x) return;
+  CHECK(xml_balanced(x), "%s is not well-formed", path);
+  CHECK(count_of(x, "<Time ") == RECORDS, "%d Time entries", count_of(x, "<Time "));
+  CHECK(count_of(x, "test_h5_run.h5:/rod2/positions") == RECORDS, "positions of rod 2");
+  CHECK(count_of(x, "TopologyType=\"Polyline\"") == 2 * RECORDS, "polylines");
+  CHECK(count_of(x, "Name=\"velocity\"") == 2 * RECORDS, "velocities");
+  free(x);
+  if (system("command -v xmllint >/dev/null 2>&1") == 0) {
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "xmllint --noout %s", path);
+    CHECK(system(cmd) == 0, "xmllint rejects %s", path);
+  }
+}
+
+static void test_round_trip(void) {
+  const char *path = "test_h5_run.h5";
+  remove(path);
+  /* Larger than the 64 KiB an attribute can have in the old file format. */
+  size_t srclen = 100000;
+  char *source = malloc(srclen + 1);
+  for (size_t i = 0; i < srclen; i++) source[i] = "local r = rodlab.rod{n=10} -- <&>\"\n"[i % 34];
+  source[srclen] = '\0';
+  const char *names[2] = {"mu", "label"}, *values[2] = {"8.9e-8", "a \"quoted\" <label>"};
+  const rl_h5_meta meta = {"scenarios/test.lua", source,
+                           "rodlab run scenarios/test.lua mu=8.9e-8", 2, names, values};
+  run r;
+  run_new(&r);
+  CHECK(r.sim != NULL, "rl_sim_new failed");
+  char err[512];
+  rl_h5 *h = rl_h5_create(path, 1, r.sim, &meta, err, sizeof err);
+  CHECK(h != NULL, "%s", err);
+  if (!h) return;
+  static record recs[RECORDS];
+  for (int k = 0; k < RECORDS; k++) {
+    if (k) CHECK(rl_sim_step(r.sim, EVERY) == RL_OK, "%s", rl_sim_error(r.sim));
+    snapshot(&r, &recs[k]);
+    CHECK(rl_h5_append(h, r.sim, err, sizeof err) == 0, "%s", err);
+    CHECK(rl_h5_records(h) == k + 1, "records %ld", rl_h5_records(h));
+  }
+  CHECK(rl_sim_step(r.sim, 2) == RL_OK, "%s", rl_sim_error(r.sim));
+  rl_h5_set_final_step(h, rl_sim_steps(r.sim));
+  CHECK(rl_h5_close(h, "steps done", err, sizeof err) == 0, "%s", err);
+
+  rl_h5file *f = rl_h5file_open(path, err, sizeof err);
+  CHECK(f != NULL, "%s", err);
+  if (f) {
+    CHECK(rl_h5file_records(f) == RECORDS, "rl_h5file_records = %ld", rl_h5file_records(f));
+    check_records(f, recs, RECORDS);
+    check_attrs(f, &r, source);
+    CHECK(has_member(f, "/", "rod1", RL_H5_GROUP), "/rod1 listed as a group");
+    CHECK(has_member(f, "/", "rod2", RL_H5_GROUP), "/rod2 listed as a group");
+    CHECK(has_member(f, "/", "time", RL_H5_DATASET), "/time listed as a dataset");
+    CHECK(has_member(f, "/rod1/energy", "tether", RL_H5_DATASET), "/rod1/energy/tether");
+    CHECK(!has_member(f, "/", "rod3", RL_H5_GROUP), "no /rod3");
+    /* Errors name the file and the object. */
+    int rank;
+    size_t dims[RL_H5_MAXRANK];
+    CHECK(rl_h5file_dims(f, "/rod3/positions", &rank, dims, err, sizeof err) < 0 &&
+          strstr(err, "/rod3/positions") && strstr(err, path), "message: %s", err);
+    CHECK(rl_h5file_dims(f, "/rod1", &rank, dims, err, sizeof err) < 0 &&
+          strstr(err, "not a dataset"), "message: %s", err);
+    double v;
+    CHECK(rl_h5file_attr_numbers(f, "/", "nope", &v, 1, err, sizeof err) < 0 &&
+          strstr(err, "nope"), "message: %s", err);
+    rl_h5file_close(f);
+  }
+  check_xdmf("test_h5_run.xdmf");
+
+  /* An existing file is refused unless overwrite, and the message says how. */
+  h = rl_h5_create(path, 0, r.sim, &meta, err, sizeof err);
+  CHECK(h == NULL && strstr(err, path) && strstr(err, "overwrite = true"), "message: %s", err);
+  f = rl_h5file_open(path, err, sizeof err);
+  CHECK(f && rl_h5file_records(f) == RECORDS, "refusal left the file alone");
+  rl_h5file_close(f);
+  h = rl_h5_create(path, 1, r.sim, NULL, err, sizeof err);
+  CHECK(h != NULL, "overwrite: %s", err);
+  CHECK(rl_h5_close(h, "empty", err, sizeof err) == 0, "%s", err);
+  f = rl_h5file_open(path, err, sizeof err);
+  CHECK(f && rl_h5file_records(f) == 0, "overwritten file has no records");
+  rl_h5file_close(f);
+
+  /* HDF5 failures come back as messages. */
+  h = rl_h5_create("no/such/dir/x.h5", 1, r.sim, NULL, err, sizeof err);
+  CHECK(h == NULL && strstr(err, "no/such/dir/x.h5"), "message: %s", err);
+  f = rl_h5file_open("test_h5_run.xdmf", err, sizeof err);
+  CHECK(f == NULL && strstr(err, "not an HDF5 file"), "message: %s", err);
+  f = rl_h5file_open("no_such_file.h5", err, sizeof err);
+  CHECK(f == NULL && strstr(err, "no_such_file.h5"), "message: %s", err);
+  run_free(&r);
+  free(source);
+}
+
+/* A writer that dies without closing leaves every appended record. */
+static void test_killed(void) {
+  const char *path = "test_h5_killed.h5";
+  const int done = 3;
+  remove(path);
+  fflush(NULL);
+  pid_t pid = fork();
+  if (pid == 0) {
+    run r;
+    run_new(&r);
+    char err[256];
+    rl_h5 *h = rl_h5_create(path, 0, r.sim, NULL, err, sizeof err);
+    if (!h) _exit(2);
+    for (int k = 0; k < done; k++) {
+      if (k) rl_sim_step(r.sim, EVERY);
+      if (rl_h5_append(h, r.sim, err, sizeof err) < 0) _exit(3);
+    }
+    raise(SIGKILL);
+    _exit(4);
+  }
+  int status;
+  CHECK(pid > 0 && waitpid(pid, &status, 0) == pid, "fork/wait failed");
+  CHECK(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL, "child status %d", status);
+
+  /* The same run in this process gives the expected records. */
+  run r;
+  run_new(&r);
+  static record recs[RECORDS];
+  for (int k = 0; k < done; k++) {
+    if (k) rl_sim_step(r.sim, EVERY);
+    snapshot(&r, &recs[k]);
+  }
+  char err[256];
+  rl_h5file *f = rl_h5file_open(path, err, sizeof err);
+  CHECK(f != NULL, "killed run's file: %s", err);
+  if (f) {
+    CHECK(rl_h5file_records(f) == done, "records %ld", rl_h5file_records(f));
+    check_records(f, recs, done);
+    check_string_attr(f, "/", "stop_reason", "running");
+    rl_h5file_close(f);
+  }
+  if (system("command -v h5dump >/dev/null 2>&1") == 0)
+    CHECK(system("h5dump -d /rod1/positions test_h5_killed.h5 >/dev/null") == 0,
+          "h5dump cannot read the killed run's file");
+  run_free(&r);
+}
+
+int main(void) {
+  test_round_trip();
+  test_killed();
+  return check_report("test_h5");
+}
