@@ -97,6 +97,8 @@ int rl_sim_set_threads(rl_sim *sim, int nthreads) {
   return rl_stokes_set_threads(sim->stokes, nthreads) ? RL_EINVAL : RL_OK;
 }
 
+int rl_sim_threads(const rl_sim *sim) { return rl_stokes_threads(sim->stokes); }
+
 void rl_sim_invalidate(rl_sim *sim) {
   sim->forces_valid = 0;
   sim->flow_valid = 0;

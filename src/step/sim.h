@@ -32,6 +32,7 @@ size_t rl_sim_nrods(const rl_sim *sim);
 rl_rod *rl_sim_rod(const rl_sim *sim, size_t i);
 size_t rl_sim_nodes(const rl_sim *sim); /* all rods */
 int rl_sim_set_threads(rl_sim *sim, int nthreads);
+int rl_sim_threads(const rl_sim *sim);
 
 /*
 ** Advance n steps. Stops early on RL_ECALLBACK, RL_EUNSTABLE (non-finite or
