@@ -41,10 +41,26 @@ void rl_lua_open_sim(lua_State *L);
 void rl_lua_open_wave(lua_State *L);
 void rl_lua_open_h5(lua_State *L);
 
+/* A rod as Lua holds it: the C rod, the Lua Omega(s,t) if any, and the
+   state that calls it (set by the sim before each evaluation). */
+typedef struct rl_lrod {
+  rl_rod *rod;
+  lua_State *L;
+  int omega_ref;  /* registry reference of the Omega function, or LUA_NOREF */
+  int nsims;      /* sims holding this rod: close is deferred while > 0 */
+  int closed;
+} rl_lrod;
+
+/* Registry field holding the message of the last failed Omega callback. */
+#define RL_OMEGA_ERROR_KEY "rodlab.omegaerror"
+
 /* Userdata access for the other binding files. */
+rl_lrod *rl_lua_checklrod(lua_State *L, int idx);
 rl_rod *rl_lua_checkrod(lua_State *L, int idx);
 rl_sim *rl_lua_checksim(lua_State *L, int idx);
 const rl_wave *rl_lua_checkwave(lua_State *L, int idx);
+/* { total =, bend =, twist =, shear =, stretch =, tether = } */
+void rl_lua_push_energy(lua_State *L, const rl_energy *e);
 
 /*
 ** Option tables. rl_opt_check raises "<fn>: unknown key 'k' (= value)" for

@@ -1,0 +1,488 @@
+/*
+** rodlab.rod: construction (straight Eq. 4.1, helix Eq. 4.10, points and
+** frames), moduli, intrinsic Omega(s,t), tethers and state queries.
+*/
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lua/lrodlab.h"
+
+rl_lrod *rl_lua_checklrod(lua_State *L, int idx) {
+  rl_lrod *r = luaL_checkudata(L, idx, RL_ROD_MT);
+  if (r->closed) luaL_error(L, "attempt to use a closed rod");
+  return r;
+}
+
+rl_rod *rl_lua_checkrod(lua_State *L, int idx) { return rl_lua_checklrod(L, idx)->rod; }
+
+/* Read a Lua sequence of {x, y, z} (width 3) or of { {D1}, {D2}, {D3} }
+   (width 9) into a buffer userdata left on the stack, so an error while
+   reading leaks nothing. */
+static double *read_points(lua_State *L, int idx, const char *fn, const char *key,
+                           int width, size_t *n) {
+  char val[80];
+  lua_Integer len = luaL_len(L, idx);
+  if (len < 2)
+    luaL_error(L, "%s: '%s' needs at least 2 entries, got %d", fn, key, (int)len);
+  double *out = lua_newuserdatauv(L, (size_t)len * (size_t)width * sizeof *out, 0);
+  int rows = width / 3;
+  for (lua_Integer k = 1; k <= len; k++) {
+    if (lua_geti(L, idx, k) != LUA_TTABLE)
+      luaL_error(L, "%s: %s[%d] must be a table, got %s", fn, key, (int)k,
+                 rl_lua_describe(L, -1, val, sizeof val));
+    for (int r = 0; r < rows; r++) {
+      if (rows > 1 && lua_geti(L, -1, r + 1) != LUA_TTABLE)
+        luaL_error(L, "%s: %s[%d][%d] must be a table {x, y, z}, got %s", fn, key, (int)k,
+                   r + 1, rl_lua_describe(L, -1, val, sizeof val));
+      int t = lua_gettop(L);
+      if (luaL_len(L, t) != 3)
+        luaL_error(L, "%s: %s[%d]%s must hold 3 numbers", fn, key, (int)k,
+                   rows > 1 ? "[i]" : "");
+      for (int c = 0; c < 3; c++) {
+        if (lua_geti(L, t, c + 1) != LUA_TNUMBER)
+          luaL_error(L, "%s: %s[%d] holds %s where a number belongs", fn, key, (int)k,
+                     rl_lua_describe(L, -1, val, sizeof val));
+        out[(size_t)(k - 1) * width + 3 * r + c] = lua_tonumber(L, -1);
+        lua_pop(L, 1);
+      }
+      if (rows > 1) lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+  }
+  *n = (size_t)len;
+  return out;
+}
+
+static const char *const rod_keys[] = {"n", "ds", "helix", "points", "frames", "perturb", NULL};
+static const char *const helix_keys[] = {"radius", "rise", NULL};
+
+static rl_lrod *push_lrod(lua_State *L, rl_rod *rod) {
+  rl_lrod *r = lua_newuserdatauv(L, sizeof *r, 0);
+  r->rod = rod;
+  r->L = L;
+  r->omega_ref = LUA_NOREF;
+  r->nsims = 0;
+  r->closed = 0;
+  luaL_setmetatable(L, RL_ROD_MT);
+  return r;
+}
+
+/* rodlab.rod{ n =, ds =, [perturb =] | [helix = {radius =, rise =}] | [points =, frames =] } */
+static int l_rod(lua_State *L) {
+  const char *fn = "rodlab.rod";
+  rl_opt_check(L, 1, fn, rod_keys);
+  double ds = rl_opt_number(L, 1, fn, "ds", 0, 1);
+  if (!(ds > 0) || !isfinite(ds))
+    return luaL_error(L, "%s: 'ds' must be a positive number (um), got %f", fn, ds);
+  int has_points = rl_opt_has(L, 1, "points"), has_helix = rl_opt_has(L, 1, "helix");
+  int has_perturb = rl_opt_has(L, 1, "perturb");
+  if (has_points + has_helix > 1 || (has_perturb && (has_points || has_helix)))
+    return luaL_error(L, "%s: give at most one of 'helix', 'points' (with 'frames') and 'perturb'", fn);
+  if (rl_opt_has(L, 1, "frames") && !has_points)
+    return luaL_error(L, "%s: 'frames' needs 'points'", fn);
+  lua_Integer n = 0;
+  if (rl_opt_has(L, 1, "n") || !has_points) {
+    n = rl_opt_integer(L, 1, fn, "n", 0, 1);
+    if (n < 2) return luaL_error(L, "%s: 'n' must be at least 2 nodes, got %d", fn, (int)n);
+  }
+  rl_rod *rod = NULL;
+  if (has_points) {
+    if (!rl_opt_has(L, 1, "frames"))
+      return luaL_error(L, "%s: 'points' needs 'frames' (one {D1, D2, D3} per point)", fn);
+    size_t np, nf;
+    if (lua_getfield(L, 1, "points") != LUA_TTABLE)
+      return luaL_error(L, "%s: 'points' must be a table of {x, y, z}", fn);
+    double *x = read_points(L, lua_gettop(L), fn, "points", 3, &np);
+    if (lua_getfield(L, 1, "frames") != LUA_TTABLE)
+      return luaL_error(L, "%s: 'frames' must be a table of { {D1}, {D2}, {D3} }", fn);
+    double *d = read_points(L, lua_gettop(L), fn, "frames", 9, &nf);
+    if (nf != np || (n && (size_t)n != np))
+      return luaL_error(L, "%s: %d points, %d frames%s: they must match", fn, (int)np, (int)nf,
+                        n ? " and the given n" : "");
+    rod = rl_rod_new_points(np, ds, x, d);
+    if (!rod)
+      return luaL_error(L, "%s: every frame must be orthonormal and right-handed "
+                        "(D1 x D2 = D3) to 1e-8, and every point finite", fn);
+  } else if (has_helix) {
+    lua_getfield(L, 1, "helix");
+    if (!lua_istable(L, -1)) return luaL_error(L, "%s: 'helix' must be a table {radius =, rise =}", fn);
+    rl_opt_check(L, -1, "rodlab.rod helix", helix_keys);
+    double r = rl_opt_number(L, -1, "rodlab.rod helix", "radius", 0, 1);
+    double h = rl_opt_number(L, -1, "rodlab.rod helix", "rise", 0, 1);
+    if (!(r > 0) || !isfinite(h))
+      return luaL_error(L, "%s: helix radius must be > 0 and rise finite (um), got %f, %f", fn, r, h);
+    rod = rl_rod_new_helix((size_t)n, ds, r, h);
+  } else {
+    double xi = rl_opt_number(L, 1, fn, "perturb", 0, 0);
+    rod = rl_rod_new_straight((size_t)n, ds, xi);
+  }
+  if (!rod) return luaL_error(L, "%s: cannot create the rod (out of memory?)", fn);
+  push_lrod(L, rod);
+  return 1;
+}
+
+static const char *const moduli_keys[] = {"a1", "a2", "a3", "b1", "b2", "b3", NULL};
+
+/* rod:moduli{ a1 =, a2 =, a3 =, b1 =, b2 =, b3 = } sets the given ones and
+   returns the rod; rod:moduli() returns them all. */
+static int r_moduli(lua_State *L) {
+  rl_rod *rod = rl_lua_checkrod(L, 1);
+  rl_moduli m = rl_rod_moduli(rod);
+  if (lua_isnoneornil(L, 2)) {
+    lua_createtable(L, 0, 6);
+    for (int i = 0; i < 3; i++) {
+      lua_pushnumber(L, m.a[i]);
+      lua_setfield(L, -2, moduli_keys[i]);
+      lua_pushnumber(L, m.b[i]);
+      lua_setfield(L, -2, moduli_keys[3 + i]);
+    }
+    return 1;
+  }
+  const char *fn = "rod:moduli";
+  rl_opt_check(L, 2, fn, moduli_keys);
+  for (int i = 0; i < 3; i++) {
+    m.a[i] = rl_opt_number(L, 2, fn, moduli_keys[i], m.a[i], 0);
+    m.b[i] = rl_opt_number(L, 2, fn, moduli_keys[3 + i], m.b[i], 0);
+  }
+  for (int i = 0; i < 6; i++) {
+    double v = i < 3 ? m.a[i] : m.b[i - 3];
+    if (!(v >= 0) || !isfinite(v))
+      return luaL_error(L, "%s: '%s' must be a finite number >= 0, got %f", fn, moduli_keys[i], v);
+  }
+  rl_rod_set_moduli(rod, &m);
+  lua_settop(L, 1);
+  return 1;
+}
+
+/* Calls the Lua Omega for every segment; run under lua_pcall. */
+typedef struct omega_call {
+  rl_lrod *r;
+  size_t n;
+  const double *s;
+  double t;
+  double *om;
+} omega_call;
+
+static int omega_all(lua_State *L) {
+  omega_call *c = lua_touserdata(L, 1);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, c->r->omega_ref);
+  int f = lua_gettop(L);
+  for (size_t i = 0; i < c->n; i++) {
+    lua_pushvalue(L, f);
+    lua_pushnumber(L, c->s[i]);
+    lua_pushnumber(L, c->t);
+    lua_call(L, 2, 3);
+    for (int k = 0; k < 3; k++) {
+      int ok;
+      c->om[3 * i + k] = lua_tonumberx(L, f + 1 + k, &ok);
+      if (!ok || !isfinite(c->om[3 * i + k])) {
+        char val[80];
+        lua_Debug ar;
+        lua_pushvalue(L, f);
+        lua_getinfo(L, ">S", &ar);
+        return luaL_error(L, "the Omega function (%s:%d) returned %s as component %d at "
+                          "s = %f, t = %f: expected 3 finite numbers",
+                          ar.short_src, ar.linedefined,
+                          rl_lua_describe(L, f + 1 + k, val, sizeof val), k + 1, c->s[i], c->t);
+      }
+    }
+    lua_settop(L, f);
+  }
+  return 0;
+}
+
+static int omega_callback(void *ctx, size_t n, const double *s, double t, double *om) {
+  rl_lrod *r = ctx;
+  lua_State *L = r->L;
+  omega_call c = {r, n, s, t, om};
+  lua_pushcfunction(L, omega_all);
+  lua_pushlightuserdata(L, &c);
+  if (lua_pcall(L, 1, 0, 0) != LUA_OK) {
+    lua_setfield(L, LUA_REGISTRYINDEX, RL_OMEGA_ERROR_KEY);
+    return 1;
+  }
+  return 0;
+}
+
+/* rod:intrinsic{O1, O2, O3} | rod:intrinsic(wave) | rod:intrinsic(function(s, t) ... end) */
+static int r_intrinsic(lua_State *L) {
+  rl_lrod *r = rl_lua_checklrod(L, 1);
+  int ref = LUA_NOREF;
+  if (lua_isfunction(L, 2)) {
+    lua_pushvalue(L, 2);
+    ref = luaL_ref(L, LUA_REGISTRYINDEX);
+    rl_rod_set_omega_fn(r->rod, omega_callback, r);
+  } else if (luaL_testudata(L, 2, RL_WAVE_MT)) {
+    rl_rod_set_omega_wave(r->rod, rl_lua_checkwave(L, 2));
+  } else if (lua_istable(L, 2)) {
+    double om[3];
+    rl_opt_vector(L, 2, "rod:intrinsic", NULL, om, 3);
+    for (int k = 0; k < 3; k++)
+      if (!isfinite(om[k])) return luaL_error(L, "rod:intrinsic: Omega must be finite");
+    rl_rod_set_omega_const(r->rod, om);
+  } else {
+    char val[80];
+    return luaL_error(L, "rod:intrinsic: expected {O1, O2, O3}, a rodlab.wave or a "
+                      "function(s, t), got %s", rl_lua_describe(L, 2, val, sizeof val));
+  }
+  luaL_unref(L, LUA_REGISTRYINDEX, r->omega_ref);
+  r->omega_ref = ref;
+  lua_settop(L, 1);
+  return 1;
+}
+
+/* rod:omega(s [, t]) -> O1, O2, O3: the intrinsic Omega in force */
+static int r_omega(lua_State *L) {
+  rl_lrod *r = rl_lua_checklrod(L, 1);
+  double s = luaL_checknumber(L, 2), t = luaL_optnumber(L, 3, 0);
+  double om[3];
+  r->L = L;
+  if (rl_rod_omega(r->rod, s, t, om)) {
+    lua_getfield(L, LUA_REGISTRYINDEX, RL_OMEGA_ERROR_KEY);
+    return luaL_error(L, "rod:omega: %s", lua_tostring(L, -1));
+  }
+  for (int k = 0; k < 3; k++) lua_pushnumber(L, om[k]);
+  return 3;
+}
+
+static const char *const tether_keys[] = {"node", "stiffness", "anchor", NULL};
+
+/* rod:tether{ node = 1, stiffness = S, anchor = {x, y, z} } (anchor defaults
+   to the node's current position) */
+static int r_tether(lua_State *L) {
+  const char *fn = "rod:tether";
+  rl_rod *rod = rl_lua_checkrod(L, 1);
+  rl_opt_check(L, 2, fn, tether_keys);
+  lua_Integer node = rl_opt_integer(L, 2, fn, "node", 0, 1);
+  double S = rl_opt_number(L, 2, fn, "stiffness", 0, 1);
+  size_t n = rl_rod_n(rod);
+  if (node < 1 || (size_t)node > n)
+    return luaL_error(L, "%s: 'node' must be in 1..%d, got %d", fn, (int)n, (int)node);
+  if (!(S >= 0) || !isfinite(S))
+    return luaL_error(L, "%s: 'stiffness' must be a finite number >= 0, got %f", fn, S);
+  double anchor[3];
+  if (rl_opt_has(L, 2, "anchor"))
+    rl_opt_vector(L, 2, fn, "anchor", anchor, 3);
+  else
+    memcpy(anchor, rl_rod_positions(rod) + 3 * (node - 1), sizeof anchor);
+  if (rl_rod_add_tether(rod, (size_t)(node - 1), S, anchor))
+    return luaL_error(L, "%s: invalid tether (anchor must be finite)", fn);
+  lua_settop(L, 1);
+  return 1;
+}
+
+static void push_vec(lua_State *L, const double *v) {
+  lua_createtable(L, 3, 0);
+  for (int c = 0; c < 3; c++) {
+    lua_pushnumber(L, v[c]);
+    lua_rawseti(L, -2, c + 1);
+  }
+}
+
+/* rod:positions() -> { {x, y, z}, ... } for nodes 1..n */
+static int r_positions(lua_State *L) {
+  rl_rod *rod = rl_lua_checkrod(L, 1);
+  size_t n = rl_rod_n(rod);
+  const double *x = rl_rod_positions(rod);
+  lua_createtable(L, (int)n, 0);
+  for (size_t k = 0; k < n; k++) {
+    push_vec(L, x + 3 * k);
+    lua_rawseti(L, -2, (lua_Integer)k + 1);
+  }
+  return 1;
+}
+
+/* rod:frames() -> { { {D1}, {D2}, {D3} }, ... } */
+static int r_frames(lua_State *L) {
+  rl_rod *rod = rl_lua_checkrod(L, 1);
+  size_t n = rl_rod_n(rod);
+  const double *d = rl_rod_frames(rod);
+  lua_createtable(L, (int)n, 0);
+  for (size_t k = 0; k < n; k++) {
+    lua_createtable(L, 3, 0);
+    for (int i = 0; i < 3; i++) {
+      push_vec(L, d + 9 * k + 3 * i);
+      lua_rawseti(L, -2, i + 1);
+    }
+    lua_rawseti(L, -2, (lua_Integer)k + 1);
+  }
+  return 1;
+}
+
+static void push_energy(lua_State *L, const rl_energy *e) {
+  lua_createtable(L, 0, 6);
+  lua_pushnumber(L, e->total);
+  lua_setfield(L, -2, "total");
+  lua_pushnumber(L, e->bend);
+  lua_setfield(L, -2, "bend");
+  lua_pushnumber(L, e->twist);
+  lua_setfield(L, -2, "twist");
+  lua_pushnumber(L, e->shear);
+  lua_setfield(L, -2, "shear");
+  lua_pushnumber(L, e->stretch);
+  lua_setfield(L, -2, "stretch");
+  lua_pushnumber(L, e->tether);
+  lua_setfield(L, -2, "tether");
+}
+
+void rl_lua_push_energy(lua_State *L, const rl_energy *e) { push_energy(L, e); }
+
+static void omega_failed(lua_State *L, const char *fn) {
+  lua_getfield(L, LUA_REGISTRYINDEX, RL_OMEGA_ERROR_KEY);
+  luaL_error(L, "%s: %s", fn, lua_tostring(L, -1));
+}
+
+/* rod:energy([t]) -> { total, bend, twist, shear, stretch, tether } (fJ) of
+   this rod alone, Omega taken at time t (default 0) */
+static int r_energy(lua_State *L) {
+  rl_lrod *r = rl_lua_checklrod(L, 1);
+  double t = luaL_optnumber(L, 2, 0);
+  size_t n = rl_rod_n(r->rod);
+  double *gm = lua_newuserdatauv(L, 6 * n * sizeof *gm, 0);
+  rl_energy e;
+  r->L = L;
+  if (rl_rod_forces(r->rod, t, gm, gm + 3 * n, &e)) omega_failed(L, "rod:energy");
+  push_energy(L, &e);
+  return 1;
+}
+
+/* rod:segment_energy([t]) -> { {bend =, twist =, shear =, stretch =}, ... }
+   per segment k (nodes k, k+1), fJ */
+static int r_segment_energy(lua_State *L) {
+  rl_lrod *r = rl_lua_checklrod(L, 1);
+  double t = luaL_optnumber(L, 2, 0);
+  size_t ns = rl_rod_n(r->rod) - 1;
+  double *es = lua_newuserdatauv(L, 4 * ns * sizeof *es, 0);
+  r->L = L;
+  if (rl_rod_segment_energy(r->rod, t, es)) omega_failed(L, "rod:segment_energy");
+  static const char *const names[] = {"bend", "twist", "shear", "stretch"};
+  lua_createtable(L, (int)ns, 0);
+  for (size_t k = 0; k < ns; k++) {
+    lua_createtable(L, 0, 4);
+    for (int i = 0; i < 4; i++) {
+      lua_pushnumber(L, es[4 * k + i]);
+      lua_setfield(L, -2, names[i]);
+    }
+    lua_rawseti(L, -2, (lua_Integer)k + 1);
+  }
+  return 1;
+}
+
+/* rod:tethers() -> { {node =, stiffness =, anchor = {x,y,z}}, ... } */
+static int r_tethers(lua_State *L) {
+  rl_rod *rod = rl_lua_checkrod(L, 1);
+  size_t nt = rl_rod_ntethers(rod);
+  lua_createtable(L, (int)nt, 0);
+  for (size_t i = 0; i < nt; i++) {
+    const rl_tether *t = rl_rod_tether(rod, i);
+    lua_createtable(L, 0, 3);
+    lua_pushinteger(L, (lua_Integer)t->node + 1);
+    lua_setfield(L, -2, "node");
+    lua_pushnumber(L, t->stiffness);
+    lua_setfield(L, -2, "stiffness");
+    push_vec(L, t->anchor);
+    lua_setfield(L, -2, "anchor");
+    lua_rawseti(L, -2, (lua_Integer)i + 1);
+  }
+  return 1;
+}
+
+static void release(lua_State *L, rl_lrod *r) {
+  if (r->closed || r->nsims > 0) return; /* a sim still uses it: free later */
+  rl_rod_free(r->rod);
+  r->rod = NULL;
+  luaL_unref(L, LUA_REGISTRYINDEX, r->omega_ref);
+  r->omega_ref = LUA_NOREF;
+  r->closed = 1;
+}
+
+static int r_gc(lua_State *L) {
+  rl_lrod *r = luaL_checkudata(L, 1, RL_ROD_MT);
+  r->nsims = 0; /* unreachable: no live sim can hold it */
+  release(L, r);
+  return 0;
+}
+
+static int r_close(lua_State *L) {
+  release(L, luaL_checkudata(L, 1, RL_ROD_MT));
+  return 0;
+}
+
+static int r_tostring(lua_State *L) {
+  rl_lrod *r = luaL_checkudata(L, 1, RL_ROD_MT);
+  if (r->closed) {
+    lua_pushliteral(L, "rodlab.rod (closed)");
+    return 1;
+  }
+  rl_rod *rod = r->rod;
+  const char *omega = "Omega = Lua function";
+  char buf[160];
+  const double *c = rl_rod_omega_const(rod);
+  const rl_wave *w = rl_rod_wave(rod);
+  if (c) {
+    snprintf(buf, sizeof buf, "Omega = (%.6g, %.6g, %.6g)", c[0], c[1], c[2]);
+    omega = buf;
+  } else if (w) {
+    snprintf(buf, sizeof buf, "Omega = helical wave (kappa %.6g/%.6g, tau %.6g, sigma %.6g)",
+             w->kappa1, w->kappa2, w->tau, w->sigma);
+    omega = buf;
+  }
+  lua_pushfstring(L, "rodlab.rod: %d nodes, ds = %f um, %s, %d tether(s)", (int)rl_rod_n(rod),
+                  rl_rod_ds(rod), omega, (int)rl_rod_ntethers(rod));
+  return 1;
+}
+
+static const luaL_Reg rod_methods[] = {
+  {"moduli", r_moduli},
+  {"intrinsic", r_intrinsic},
+  {"omega", r_omega},
+  {"tether", r_tether},
+  {"tethers", r_tethers},
+  {"positions", r_positions},
+  {"frames", r_frames},
+  {"energy", r_energy},
+  {"segment_energy", r_segment_energy},
+  {NULL, NULL}
+};
+
+/* rod.n, rod.ds, rod.length; anything else from the methods */
+static int r_index(lua_State *L) {
+  rl_lrod *r = luaL_checkudata(L, 1, RL_ROD_MT);
+  const char *k = luaL_checkstring(L, 2);
+  if (!r->closed) {
+    if (strcmp(k, "n") == 0) {
+      lua_pushinteger(L, (lua_Integer)rl_rod_n(r->rod));
+      return 1;
+    }
+    if (strcmp(k, "ds") == 0) {
+      lua_pushnumber(L, rl_rod_ds(r->rod));
+      return 1;
+    }
+    if (strcmp(k, "length") == 0) {
+      lua_pushnumber(L, rl_rod_ds(r->rod) * (double)(rl_rod_n(r->rod) - 1));
+      return 1;
+    }
+  }
+  lua_getfield(L, lua_upvalueindex(1), k);
+  return 1;
+}
+
+static const luaL_Reg rod_metamethods[] = {
+  {"__gc", r_gc},
+  {"__close", r_close},
+  {"__tostring", r_tostring},
+  {NULL, NULL}
+};
+
+void rl_lua_open_rod(lua_State *L) {
+  luaL_newmetatable(L, RL_ROD_MT);
+  luaL_setfuncs(L, rod_metamethods, 0);
+  luaL_newlibtable(L, rod_methods);
+  luaL_setfuncs(L, rod_methods, 0);
+  lua_pushcclosure(L, r_index, 1);
+  lua_setfield(L, -2, "__index");
+  lua_pop(L, 1);
+  lua_pushcfunction(L, l_rod);
+  lua_setfield(L, -2, "rod");
+}

@@ -1,0 +1,338 @@
+/*
+** The rodlab module table, command-line parameters, scenario metadata and
+** the option-table checks shared by every binding file.
+*/
+#include "lua/lrodlab.h"
+
+#include <lualib.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "version.h"
+
+#define ARGS_KEY "rodlab.args"        /* registry: name -> value */
+#define ARGS_USED_KEY "rodlab.argsused" /* registry: name -> true */
+#define SCENARIO_KEY "rodlab.scenario" /* registry: { path =, source = } */
+
+/* ---------- value descriptions and option tables ---------- */
+
+const char *rl_lua_describe(lua_State *L, int idx, char *buf, size_t len) {
+  switch (lua_type(L, idx)) {
+  case LUA_TNUMBER:
+    if (lua_isinteger(L, idx))
+      snprintf(buf, len, "%lld", (long long)lua_tointeger(L, idx));
+    else
+      snprintf(buf, len, "%.14g", lua_tonumber(L, idx));
+    break;
+  case LUA_TSTRING: snprintf(buf, len, "string '%.40s'", lua_tostring(L, idx)); break;
+  case LUA_TBOOLEAN: snprintf(buf, len, "%s", lua_toboolean(L, idx) ? "true" : "false"); break;
+  case LUA_TNIL: snprintf(buf, len, "nil"); break;
+  default: snprintf(buf, len, "a %s", luaL_typename(L, idx)); break;
+  }
+  return buf;
+}
+
+/* Edit distance, for "did you mean" hints; short keys only. */
+static size_t edit_distance(const char *a, const char *b) {
+  size_t la = strlen(a), lb = strlen(b), row[64];
+  if (la >= 63 || lb >= 63) return (size_t)-1;
+  for (size_t j = 0; j <= lb; j++) row[j] = j;
+  for (size_t i = 1; i <= la; i++) {
+    size_t prev = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= lb; j++) {
+      size_t cur = row[j];
+      size_t best = prev + (a[i - 1] != b[j - 1]);
+      if (row[j] + 1 < best) best = row[j] + 1;
+      if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+      row[j] = best;
+      prev = cur;
+    }
+  }
+  return row[lb];
+}
+
+void rl_opt_check(lua_State *L, int idx, const char *fn, const char *const keys[]) {
+  idx = lua_absindex(L, idx);
+  luaL_checktype(L, idx, LUA_TTABLE);
+  lua_pushnil(L);
+  while (lua_next(L, idx)) {
+    char val[80];
+    if (lua_type(L, -2) != LUA_TSTRING) {
+      char key[80];
+      luaL_error(L, "%s: unexpected positional entry [%s] = %s in the option table", fn,
+                 rl_lua_describe(L, -2, key, sizeof key),
+                 rl_lua_describe(L, -1, val, sizeof val));
+    }
+    const char *k = lua_tostring(L, -2);
+    int known = 0;
+    const char *closest = NULL;
+    size_t best = 3; /* suggest only near misses */
+    for (const char *const *p = keys; *p; p++) {
+      if (strcmp(k, *p) == 0) {
+        known = 1;
+        break;
+      }
+      size_t d = edit_distance(k, *p);
+      if (d < best) {
+        best = d;
+        closest = *p;
+      }
+    }
+    if (!known) {
+      luaL_Buffer b;
+      luaL_buffinit(L, &b);
+      for (const char *const *p = keys; *p; p++) {
+        if (p != keys) luaL_addstring(&b, ", ");
+        luaL_addstring(&b, *p);
+      }
+      luaL_pushresult(&b);
+      if (closest)
+        luaL_error(L, "%s: unknown key '%s' (= %s); did you mean '%s'? Known keys: %s", fn, k,
+                   rl_lua_describe(L, -2, val, sizeof val), closest, lua_tostring(L, -1));
+      luaL_error(L, "%s: unknown key '%s' (= %s); known keys: %s", fn, k,
+                 rl_lua_describe(L, -2, val, sizeof val), lua_tostring(L, -1));
+    }
+    lua_pop(L, 1);
+  }
+}
+
+int rl_opt_has(lua_State *L, int idx, const char *key) {
+  int t = lua_getfield(L, idx, key);
+  lua_pop(L, 1);
+  return t != LUA_TNIL;
+}
+
+/* Push t[key]; error if required and missing. Returns 0 if nil. */
+static int opt_get(lua_State *L, int idx, const char *fn, const char *key, int required) {
+  if (lua_getfield(L, idx, key) == LUA_TNIL) {
+    lua_pop(L, 1);
+    if (required) luaL_error(L, "%s: missing key '%s'", fn, key);
+    return 0;
+  }
+  return 1;
+}
+
+double rl_opt_number(lua_State *L, int idx, const char *fn, const char *key,
+                     double def, int required) {
+  if (!opt_get(L, idx, fn, key, required)) return def;
+  if (lua_type(L, -1) != LUA_TNUMBER) {
+    char val[80];
+    luaL_error(L, "%s: key '%s' must be a number, got %s", fn, key,
+               rl_lua_describe(L, -1, val, sizeof val));
+  }
+  double v = lua_tonumber(L, -1);
+  lua_pop(L, 1);
+  return v;
+}
+
+lua_Integer rl_opt_integer(lua_State *L, int idx, const char *fn, const char *key,
+                           lua_Integer def, int required) {
+  if (!opt_get(L, idx, fn, key, required)) return def;
+  int ok;
+  lua_Integer v = lua_tointegerx(L, -1, &ok);
+  if (!ok || lua_type(L, -1) != LUA_TNUMBER) {
+    char val[80];
+    luaL_error(L, "%s: key '%s' must be an integer, got %s", fn, key,
+               rl_lua_describe(L, -1, val, sizeof val));
+  }
+  lua_pop(L, 1);
+  return v;
+}
+
+const char *rl_opt_string(lua_State *L, int idx, const char *fn, const char *key,
+                          const char *def, int required) {
+  if (!opt_get(L, idx, fn, key, required)) return def;
+  if (lua_type(L, -1) != LUA_TSTRING) {
+    char val[80];
+    luaL_error(L, "%s: key '%s' must be a string, got %s", fn, key,
+               rl_lua_describe(L, -1, val, sizeof val));
+  }
+  const char *s = lua_tostring(L, -1);
+  lua_pop(L, 1); /* still referenced by the option table */
+  return s;
+}
+
+int rl_opt_boolean(lua_State *L, int idx, const char *fn, const char *key, int def) {
+  if (!opt_get(L, idx, fn, key, 0)) return def;
+  if (!lua_isboolean(L, -1)) {
+    char val[80];
+    luaL_error(L, "%s: key '%s' must be true or false, got %s", fn, key,
+               rl_lua_describe(L, -1, val, sizeof val));
+  }
+  int v = lua_toboolean(L, -1);
+  lua_pop(L, 1);
+  return v;
+}
+
+void rl_opt_vector(lua_State *L, int idx, const char *fn, const char *key,
+                   double *out, int len) {
+  char val[80];
+  if (key) {
+    opt_get(L, idx, fn, key, 1);
+  } else {
+    lua_pushvalue(L, idx);
+    key = "argument";
+  }
+  if (!lua_istable(L, -1))
+    luaL_error(L, "%s: '%s' must be a table of %d numbers, got %s", fn, key, len,
+               rl_lua_describe(L, -1, val, sizeof val));
+  lua_Integer n = luaL_len(L, -1);
+  if (n != len)
+    luaL_error(L, "%s: '%s' must hold %d numbers, got %d", fn, key, len, (int)n);
+  for (int i = 0; i < len; i++) {
+    if (lua_geti(L, -1, i + 1) != LUA_TNUMBER)
+      luaL_error(L, "%s: '%s'[%d] must be a number, got %s", fn, key, i + 1,
+                 rl_lua_describe(L, -1, val, sizeof val));
+    out[i] = lua_tonumber(L, -1);
+    lua_pop(L, 1);
+  }
+  lua_pop(L, 1);
+}
+
+/* ---------- command-line parameters ---------- */
+
+int rl_lua_set_args(lua_State *L, int n, char **pairs) {
+  lua_newtable(L);
+  for (int i = 0; i < n; i++) {
+    const char *eq = strchr(pairs[i], '=');
+    if (!eq || eq == pairs[i]) {
+      lua_pop(L, 1);
+      lua_pushfstring(L, "malformed parameter '%s': expected name=value", pairs[i]);
+      return -1;
+    }
+    lua_pushlstring(L, pairs[i], (size_t)(eq - pairs[i]));
+    const char *v = eq + 1;
+    if (strcmp(v, "true") == 0)
+      lua_pushboolean(L, 1);
+    else if (strcmp(v, "false") == 0)
+      lua_pushboolean(L, 0);
+    else if (lua_stringtonumber(L, v) == 0)
+      lua_pushstring(L, v);
+    lua_settable(L, -3);
+  }
+  lua_setfield(L, LUA_REGISTRYINDEX, ARGS_KEY);
+  lua_newtable(L);
+  lua_setfield(L, LUA_REGISTRYINDEX, ARGS_USED_KEY);
+  return 0;
+}
+
+int rl_lua_check_args_used(lua_State *L) {
+  if (lua_getfield(L, LUA_REGISTRYINDEX, ARGS_KEY) != LUA_TTABLE) {
+    lua_pop(L, 1);
+    return 0;
+  }
+  int args = lua_gettop(L);
+  lua_getfield(L, LUA_REGISTRYINDEX, ARGS_USED_KEY);
+  lua_pushliteral(L, ""); /* the unused names so far */
+  int used = args + 1, names = args + 2, unused = 0;
+  lua_pushnil(L);
+  while (lua_next(L, args)) {
+    lua_pop(L, 1);
+    lua_pushvalue(L, -1);
+    int seen = lua_gettable(L, used) != LUA_TNIL;
+    lua_pop(L, 1);
+    if (!seen) {
+      lua_pushvalue(L, names);
+      lua_pushstring(L, unused++ ? ", " : "");
+      lua_pushvalue(L, -3);
+      lua_concat(L, 3);
+      lua_replace(L, names);
+    }
+  }
+  if (!unused) {
+    lua_settop(L, args - 1);
+    return 0;
+  }
+  lua_pushfstring(L, "the script never read the parameter%s %s given on the command line "
+                  "(misspelled? the script reads its parameters with rodlab.arg)",
+                  unused > 1 ? "s" : "", lua_tostring(L, names));
+  lua_replace(L, args);
+  lua_settop(L, args);
+  return -1;
+}
+
+/* rodlab.arg(name [, default]): the command-line value of name=value. */
+static int l_arg(lua_State *L) {
+  const char *name = luaL_checkstring(L, 1);
+  int hasdef = !lua_isnoneornil(L, 2);
+  if (lua_getfield(L, LUA_REGISTRYINDEX, ARGS_KEY) != LUA_TTABLE ||
+      lua_getfield(L, -1, name) == LUA_TNIL) {
+    if (!hasdef)
+      return luaL_error(L, "rodlab.arg: parameter '%s' is required: give %s=VALUE on the "
+                        "command line", name, name);
+    lua_pushvalue(L, 2);
+    return 1;
+  }
+  if (hasdef && lua_type(L, -1) != lua_type(L, 2)) {
+    char val[80];
+    return luaL_error(L, "rodlab.arg: parameter '%s' must be a %s like its default, got %s",
+                      name, luaL_typename(L, 2), rl_lua_describe(L, -1, val, sizeof val));
+  }
+  lua_getfield(L, LUA_REGISTRYINDEX, ARGS_USED_KEY);
+  lua_pushboolean(L, 1);
+  lua_setfield(L, -2, name);
+  lua_pop(L, 1);
+  return 1;
+}
+
+/* rodlab.args(): a copy of every name=value given, read or not. */
+static int l_args(lua_State *L) {
+  lua_newtable(L);
+  if (lua_getfield(L, LUA_REGISTRYINDEX, ARGS_KEY) == LUA_TTABLE) {
+    lua_pushnil(L);
+    while (lua_next(L, -2)) {
+      lua_pushvalue(L, -2);
+      lua_insert(L, -2);
+      lua_settable(L, -5);
+    }
+  }
+  lua_pop(L, 1);
+  return 1;
+}
+
+void rl_lua_set_scenario(lua_State *L, const char *path, const char *source) {
+  lua_createtable(L, 0, 2);
+  lua_pushstring(L, path);
+  lua_setfield(L, -2, "path");
+  lua_pushstring(L, source);
+  lua_setfield(L, -2, "source");
+  lua_setfield(L, LUA_REGISTRYINDEX, SCENARIO_KEY);
+}
+
+/* ---------- the module ---------- */
+
+static const luaL_Reg rodlab_funcs[] = {
+  {"arg", l_arg},
+  {"args", l_args},
+  {NULL, NULL}
+};
+
+int luaopen_rodlab(lua_State *L) {
+  luaL_newlib(L, rodlab_funcs);
+  lua_pushstring(L, RL_VERSION);
+  lua_setfield(L, -2, "version");
+  lua_pushstring(L, RL_GIT_REV);
+  lua_setfield(L, -2, "git_revision");
+  rl_lua_open_rod(L);
+  rl_lua_open_wave(L);
+  rl_lua_open_sim(L);
+  rl_lua_open_h5(L);
+  return 1;
+}
+
+void rl_lua_openlibs(lua_State *L) {
+  luaL_openlibs(L);
+  /* lua/ of rodlab first on package.path: RODLAB_LUA_PATH, else the source tree. */
+  const char *dir = getenv("RODLAB_LUA_PATH");
+  if (!dir || !*dir) dir = RL_LUA_DIR;
+  lua_getglobal(L, "package");
+  lua_pushfstring(L, "%s/?.lua;%s/?/init.lua;", dir, dir);
+  lua_getfield(L, -2, "path");
+  lua_concat(L, 2);
+  lua_setfield(L, -2, "path");
+  lua_pop(L, 1);
+  luaL_requiref(L, "rodlab", luaopen_rodlab, 1);
+  lua_pop(L, 1);
+}
