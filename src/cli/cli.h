@@ -1,0 +1,36 @@
+/*
+** The rodlab command line (main.c) and its interactive REPL (repl.c),
+** modelled on lua.c of Lua 5.4.
+*/
+#ifndef RL_CLI_H
+#define RL_CLI_H
+
+#include <lua.h>
+
+#define RL_PROGNAME "rodlab"
+
+/* Prints "pname: msg" (or just msg if pname is NULL) on stderr. */
+void rl_cli_message(const char *pname, const char *msg);
+
+/* If status is not LUA_OK, prints the message on top of the stack and pops
+   it. Returns status. */
+int rl_cli_report(lua_State *L, const char *pname, int status);
+
+/*
+** lua_pcall with a traceback message handler and, while the call runs, a
+** SIGINT handler: the first Ctrl-C stops Lua code by a hook ("interrupted!")
+** and a C loop in sim:step by rl_interrupt; a second one terminates.
+*/
+int rl_cli_docall(lua_State *L, int narg, int nres);
+
+/* Whether a SIGINT arrived during the last rl_cli_docall. */
+int rl_cli_interrupted(void);
+
+/*
+** Reads, evaluates and prints until end of input. With a terminal on stdin
+** it uses readline (history in ~/.rodlab_history); otherwise it reads plain
+** lines without prompts. Returns the number of commands that failed.
+*/
+int rl_cli_repl(lua_State *L);
+
+#endif

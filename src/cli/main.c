@@ -1,0 +1,487 @@
+/*
+** rodlab: runs scenario scripts, the Lua-implemented tools of
+** lua/rodlab/cmd/ and an interactive REPL. The structure, the messages and
+** the handling of Ctrl-C follow lua.c of Lua 5.4.
+*/
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <hdf5.h>
+#include <lauxlib.h>
+#include <lua.h>
+#include <lualib.h>
+#include <readline/readline.h>
+
+#include "cli/cli.h"
+#include "lua/lrodlab.h"
+#include "step/sim.h"
+#include "version.h"
+
+/* Exit statuses besides 0 and 1: a bad command line, and Ctrl-C (128 + SIGINT). */
+#define EXIT_USAGE 2
+#define EXIT_INTERRUPTED 130
+
+static lua_State *globalL = NULL; /* the state laction stops */
+static volatile sig_atomic_t got_sigint = 0;
+
+/*
+** {==================================================================
+** Running Lua code: messages, tracebacks, Ctrl-C
+** ===================================================================
+*/
+
+/* Hook set by laction: raises the error at the next Lua instruction. */
+static void lstop(lua_State *L, lua_Debug *ar) {
+  (void)ar;
+  lua_sethook(L, NULL, 0, 0);
+  luaL_error(L, "interrupted!");
+}
+
+/*
+** A C signal handler cannot touch the Lua state, except for setting a hook;
+** rl_interrupt stops a C loop that runs no Lua code (sim:step). A second
+** Ctrl-C gets the default action.
+*/
+static void laction(int sig) {
+  int flag = LUA_MASKCALL | LUA_MASKRET | LUA_MASKLINE | LUA_MASKCOUNT;
+  struct sigaction sa;
+  sa.sa_handler = SIG_DFL;
+  sa.sa_flags = 0;
+  sigemptyset(&sa.sa_mask);
+  sigaction(sig, &sa, NULL);
+  got_sigint = 1;
+  rl_interrupt = 1;
+  lua_sethook(globalL, lstop, flag, 1);
+}
+
+void rl_cli_message(const char *pname, const char *msg) {
+  fflush(stdout); /* keep the order of output and messages in one log */
+  if (pname)
+    fprintf(stderr, "%s: ", pname);
+  fprintf(stderr, "%s\n", msg);
+  fflush(stderr);
+}
+
+int rl_cli_report(lua_State *L, const char *pname, int status) {
+  if (status != LUA_OK) {
+    const char *msg = lua_tostring(L, -1);
+    rl_cli_message(pname, msg ? msg : "(error object is not a string)");
+    lua_pop(L, 1);
+  }
+  return status;
+}
+
+/* Message handler of every chunk: appends a traceback. */
+static int msghandler(lua_State *L) {
+  const char *msg = lua_tostring(L, 1);
+  if (msg == NULL) { /* error object is not a string */
+    if (luaL_callmeta(L, 1, "__tostring") && lua_type(L, -1) == LUA_TSTRING)
+      return 1;
+    msg = lua_pushfstring(L, "(error object is a %s value)", luaL_typename(L, 1));
+  }
+  luaL_traceback(L, L, msg, 1);
+  return 1;
+}
+
+int rl_cli_docall(lua_State *L, int narg, int nres) {
+  struct sigaction sa, old;
+  int status;
+  int base = lua_gettop(L) - narg; /* function index */
+  lua_pushcfunction(L, msghandler);
+  lua_insert(L, base);
+  globalL = L;
+  got_sigint = 0;
+  rl_interrupt = 0; /* a Ctrl-C that came before this command is not for it */
+  sa.sa_handler = laction;
+  sa.sa_flags = 0;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old);
+  status = lua_pcall(L, narg, nres, base);
+  sigaction(SIGINT, &old, NULL);
+  /* A Ctrl-C that a C loop took, or that came as the call returned, leaves
+     the hook set: it must not stop the next command. */
+  if (lua_gethook(L) == lstop)
+    lua_sethook(L, NULL, 0, 0);
+  rl_interrupt = 0;
+  lua_remove(L, base);
+  return status;
+}
+
+int rl_cli_interrupted(void) {
+  return got_sigint;
+}
+
+/* Exit status of a failed run. */
+static int failure(void) {
+  return got_sigint ? EXIT_INTERRUPTED : EXIT_FAILURE;
+}
+
+/* }================================================================== */
+
+/*
+** {==================================================================
+** Help and version
+** ===================================================================
+*/
+
+static void print_usage(FILE *out) {
+  fprintf(out,
+    "usage: " RL_PROGNAME " [options] [SCRIPT [name=value ...]]\n"
+    "       " RL_PROGNAME " run SCRIPT [name=value ...]\n"
+    "       " RL_PROGNAME " repl\n"
+    "       " RL_PROGNAME " COMMAND [args ...]\n"
+    "\n"
+    "Commands:\n"
+    "  run SCRIPT [name=value ...]  run a scenario script; the script reads each\n"
+    "                               parameter by rodlab.arg(\"name\", default)\n"
+    "  repl                         interactive Lua prompt (also: " RL_PROGNAME " alone)\n"
+    "  plot FILE.h5 WHAT -o OUT     plot a run's output ('" RL_PROGNAME " plot --help')\n"
+    "  report [options]             regenerate docs/REPRODUCTION.md ('" RL_PROGNAME " report --help')\n"
+    "  help                         show this text\n"
+    "\n"
+    "Options:\n"
+    "  -e CODE        execute the Lua string CODE (may be repeated)\n"
+    "  -i             enter the REPL after running SCRIPT and -e\n"
+    "  -h, --help     show this text\n"
+    "  -v, --version  show the versions of rodlab, Lua, HDF5 and readline\n"
+    "  --             stop handling options\n"
+    "\n"
+    "A SCRIPT may be given without 'run'. Any other COMMAND runs the Lua file\n"
+    "rodlab/cmd/COMMAND.lua found on package.path, with its arguments in 'arg'.\n"
+    "A parameter that the script never reads is an error (a misspelled name).\n"
+    "Exit status: 0 success, 1 error, 2 bad command line, 130 interrupted (Ctrl-C).\n");
+}
+
+/* A command-line mistake: message, hint, exit status. */
+static int usage_error(const char *fmt, const char *what) {
+  fflush(stdout);
+  fprintf(stderr, RL_PROGNAME ": ");
+  fprintf(stderr, fmt, what);
+  fprintf(stderr, "\nTry '" RL_PROGNAME " --help' for more information.\n");
+  return EXIT_USAGE;
+}
+
+static void print_version(void) {
+  unsigned major, minor, release;
+  printf(RL_PROGNAME " %s (git %s)\n", RL_VERSION, RL_GIT_REV);
+  printf("%s\n", LUA_RELEASE);
+  if (H5get_libversion(&major, &minor, &release) >= 0)
+    printf("HDF5 %u.%u.%u\n", major, minor, release);
+  printf("GNU readline %s\n", rl_library_version);
+}
+
+/* }================================================================== */
+
+/*
+** {==================================================================
+** Scripts and tools
+** ===================================================================
+*/
+
+/*
+** The 'arg' table of lua.c: arg[0] is argv[script], the arguments after it
+** are arg[1], arg[2], ..., the ones before it negative indices.
+*/
+static void createargtable(lua_State *L, char **argv, int argc, int script) {
+  int i;
+  lua_createtable(L, argc - (script + 1), script + 1);
+  for (i = 0; i < argc; i++) {
+    lua_pushstring(L, argv[i]);
+    lua_rawseti(L, -2, i - script);
+  }
+  lua_setglobal(L, "arg");
+}
+
+/* Protected part of readfile: a memory error must not leak the FILE. */
+static int readall(lua_State *L) {
+  FILE *f = (FILE *)lua_touserdata(L, 1);
+  luaL_Buffer b;
+  size_t n;
+  int err;
+  luaL_buffinit(L, &b);
+  do {
+    char *p = luaL_prepbuffer(&b);
+    n = fread(p, 1, LUAL_BUFFERSIZE, f);
+    luaL_addsize(&b, n);
+  } while (n == LUAL_BUFFERSIZE);
+  err = ferror(f) ? errno : 0;
+  luaL_pushresult(&b);
+  lua_pushinteger(L, err);
+  return 2;
+}
+
+/*
+** Pushes the text of the file at path, or an error message. Returns
+** LUA_OK or LUA_ERRFILE.
+*/
+static int readfile(lua_State *L, const char *path) {
+  int status, err;
+  FILE *f = fopen(path, "rb");
+  if (f == NULL) {
+    lua_pushfstring(L, "cannot open %s (%s)", path, strerror(errno));
+    return LUA_ERRFILE;
+  }
+  lua_pushcfunction(L, readall);
+  lua_pushlightuserdata(L, f);
+  status = lua_pcall(L, 1, 2, 0);
+  fclose(f);
+  if (status != LUA_OK)
+    return status;
+  err = (int)lua_tointeger(L, -1);
+  lua_pop(L, 1);
+  if (err != 0) {
+    lua_pop(L, 1);
+    lua_pushfstring(L, "cannot read %s (%s)", path, strerror(err));
+    return LUA_ERRFILE;
+  }
+  return LUA_OK;
+}
+
+/*
+** Loads the scenario at path and records its text for the output files.
+** Like luaL_loadfile it skips a UTF-8 BOM and a first line starting with
+** '#', keeping the line numbers. Pushes the chunk or a message.
+*/
+static int loadscript(lua_State *L, const char *path) {
+  size_t len;
+  const char *text, *body;
+  int status = readfile(L, path);
+  if (status != LUA_OK)
+    return status;
+  text = lua_tolstring(L, -1, &len);
+  rl_lua_set_scenario(L, path, text);
+  body = text;
+  if (len >= 3 && memcmp(body, "\xEF\xBB\xBF", 3) == 0)
+    body += 3;
+  if (*body == '#') { /* keep the newline, so that line 2 stays line 2 */
+    const char *eol = memchr(body, '\n', len - (size_t)(body - text));
+    body = eol ? eol : text + len;
+  }
+  lua_pushfstring(L, "@%s", path);
+  status = luaL_loadbuffer(L, body, len - (size_t)(body - text), lua_tostring(L, -1));
+  lua_remove(L, -2); /* chunk name */
+  lua_remove(L, -2); /* text */
+  return status;
+}
+
+/* Runs the chunk on top with the strings argv[0..n-1] as its '...'. */
+static int callchunk(lua_State *L, char **argv, int n) {
+  int i;
+  luaL_checkstack(L, n + 3, "too many arguments to script");
+  for (i = 0; i < n; i++)
+    lua_pushstring(L, argv[i]);
+  return rl_cli_docall(L, n, 0);
+}
+
+static int dostring(lua_State *L, const char *code, const char *name) {
+  int status = luaL_loadbuffer(L, code, strlen(code), name);
+  if (status == LUA_OK)
+    status = rl_cli_docall(L, 0, 0);
+  return rl_cli_report(L, RL_PROGNAME, status);
+}
+
+/* A tool's name: letters, digits, '_' and '-' (a '.' would be a directory). */
+static int is_toolname(const char *s) {
+  if (*s == '\0')
+    return 0;
+  for (; *s; s++)
+    if (!(('a' <= *s && *s <= 'z') || ('A' <= *s && *s <= 'Z') ||
+          ('0' <= *s && *s <= '9') || *s == '_' || *s == '-'))
+      return 0;
+  return 1;
+}
+
+/* Pushes the path of lua/rodlab/cmd/name.lua on package.path, or nil. */
+static void findtool(lua_State *L, const char *name) {
+  lua_getglobal(L, "package");
+  lua_getfield(L, -1, "searchpath");
+  lua_pushfstring(L, "rodlab.cmd.%s", name);
+  lua_getfield(L, -3, "path");
+  lua_call(L, 2, 1);
+  lua_remove(L, -2); /* package */
+  if (!lua_isstring(L, -1)) {
+    lua_pop(L, 1);
+    lua_pushnil(L);
+  }
+}
+
+/* rodlab NAME args...: the tool gets arg[0] = its file, arg[1..] = args. */
+static int runtool(lua_State *L, int argc, char **argv) {
+  const char *path = lua_tostring(L, -1);
+  int status;
+  createargtable(L, argv, argc, 1);
+  lua_getglobal(L, "arg");
+  lua_pushvalue(L, -2);
+  lua_rawseti(L, -2, 0);
+  lua_pop(L, 1);
+  status = luaL_loadfile(L, path);
+  lua_remove(L, -2); /* path */
+  if (status == LUA_OK)
+    status = callchunk(L, argv + 2, argc - 2);
+  return rl_cli_report(L, RL_PROGNAME, status) == LUA_OK ? EXIT_SUCCESS : failure();
+}
+
+/* }================================================================== */
+
+/*
+** {==================================================================
+** The command line
+** ===================================================================
+*/
+
+/* What to do, from [options] [SCRIPT] [name=value ...]. */
+typedef struct Plan {
+  int interactive; /* -i */
+  int hasexec;     /* some -e */
+  int optend;      /* index after the last option */
+  int script;      /* index of SCRIPT in argv, or 0 */
+  int params;      /* index of the first name=value */
+} Plan;
+
+/* name=value with a name that is not a path: a parameter, not a script. */
+static int is_param(const char *s) {
+  const char *eq = strchr(s, '=');
+  return eq != NULL && eq != s && memchr(s, '/', (size_t)(eq - s)) == NULL;
+}
+
+/*
+** Reads the options from argv[first]. Returns -1 to go on, or the exit
+** status of --help, --version or a bad option.
+*/
+static int collectargs(int argc, char **argv, int first, int options, Plan *plan) {
+  int i;
+  memset(plan, 0, sizeof *plan);
+  for (i = first; options && i < argc && argv[i][0] == '-'; i++) {
+    const char *opt = argv[i];
+    if (strcmp(opt, "--") == 0) {
+      i++;
+      break;
+    } else if (strcmp(opt, "-h") == 0 || strcmp(opt, "--help") == 0) {
+      print_usage(stdout);
+      return EXIT_SUCCESS;
+    } else if (strcmp(opt, "-v") == 0 || strcmp(opt, "--version") == 0) {
+      print_version();
+      return EXIT_SUCCESS;
+    } else if (strcmp(opt, "-i") == 0) {
+      plan->interactive = 1;
+    } else if (strncmp(opt, "-e", 2) == 0) {
+      if (opt[2] == '\0' && ++i >= argc)
+        return usage_error("'%s' needs an argument", opt);
+      plan->hasexec = 1;
+    } else {
+      return usage_error("unrecognized option '%s'", opt);
+    }
+  }
+  plan->optend = i;
+  if (i < argc && !is_param(argv[i]))
+    plan->script = i++;
+  plan->params = i;
+  return -1;
+}
+
+/* Runs the -e strings of argv[1..optend-1] in order. */
+static int runexec(lua_State *L, char **argv, int optend) {
+  int i;
+  for (i = 1; i < optend; i++) {
+    if (strncmp(argv[i], "-e", 2) == 0) {
+      const char *code = argv[i][2] ? argv[i] + 2 : argv[++i];
+      if (dostring(L, code, "=(command line)") != LUA_OK)
+        return 0;
+    }
+  }
+  return 1;
+}
+
+/* Runs what plan says; returns the exit status. */
+static int runplan(lua_State *L, int argc, char **argv, const Plan *plan) {
+  int status;
+  createargtable(L, argv, argc, plan->script);
+  if (rl_lua_set_args(L, argc - plan->params, argv + plan->params) != 0) {
+    rl_cli_report(L, RL_PROGNAME, LUA_ERRRUN);
+    return EXIT_USAGE;
+  }
+  if (!runexec(L, argv, plan->optend))
+    return failure();
+  if (plan->script) {
+    const char *path = argv[plan->script];
+    status = loadscript(L, path);
+    if (status == LUA_OK)
+      status = callchunk(L, argv + plan->params, argc - plan->params);
+    if (rl_cli_report(L, RL_PROGNAME, status) != LUA_OK)
+      return status == LUA_ERRFILE ? EXIT_FAILURE : failure();
+  }
+  if ((plan->script || plan->hasexec) && rl_lua_check_args_used(L) != 0) {
+    rl_cli_report(L, RL_PROGNAME, LUA_ERRRUN);
+    return EXIT_FAILURE;
+  }
+  if (plan->interactive || (!plan->script && !plan->hasexec))
+    return rl_cli_repl(L) == 0 || isatty(0) ? EXIT_SUCCESS : EXIT_FAILURE;
+  return EXIT_SUCCESS;
+}
+
+static int dispatch(lua_State *L, int argc, char **argv) {
+  const char *cmd = argv[1];
+  Plan plan;
+  int status;
+  if (cmd != NULL && strcmp(cmd, "help") == 0) {
+    print_usage(stdout);
+    return EXIT_SUCCESS;
+  }
+  if (cmd != NULL && strcmp(cmd, "run") == 0) {
+    if (argc < 3 || is_param(argv[2]))
+      return usage_error("'%s' needs a script", cmd);
+    status = collectargs(argc, argv, 2, 0, &plan);
+  } else if (cmd != NULL && strcmp(cmd, "repl") == 0) {
+    if (argc > 2)
+      return usage_error("'repl' takes no arguments (got '%s')", argv[2]);
+    rl_lua_openlibs(L);
+    createargtable(L, argv, argc, 0);
+    return rl_cli_repl(L) == 0 || isatty(0) ? EXIT_SUCCESS : EXIT_FAILURE;
+  } else {
+    status = collectargs(argc, argv, 1, 1, &plan);
+  }
+  if (status >= 0)
+    return status;
+  rl_lua_openlibs(L);
+  if (plan.script == 1 && is_toolname(cmd)) {
+    findtool(L, cmd);
+    if (!lua_isnil(L, -1))
+      return runtool(L, argc, argv);
+    lua_pop(L, 1);
+    if (access(cmd, F_OK) != 0) /* neither a tool nor a file */
+      return usage_error("unknown command '%s'", cmd);
+  }
+  return runplan(L, argc, argv, &plan);
+}
+
+/* Everything runs in protected mode, so that a memory error is reported. */
+static int pmain(lua_State *L) {
+  int argc = (int)lua_tointeger(L, 1);
+  char **argv = (char **)lua_touserdata(L, 2);
+  lua_settop(L, 0);
+  lua_pushinteger(L, dispatch(L, argc, argv));
+  return 1;
+}
+
+int main(int argc, char **argv) {
+  int status, result;
+  lua_State *L = luaL_newstate();
+  if (L == NULL) {
+    rl_cli_message(RL_PROGNAME, "cannot create state: not enough memory");
+    return EXIT_FAILURE;
+  }
+  lua_pushcfunction(L, pmain);
+  lua_pushinteger(L, argc);
+  lua_pushlightuserdata(L, argv);
+  status = lua_pcall(L, 2, 1, 0);
+  result = status == LUA_OK ? (int)lua_tointeger(L, -1) : EXIT_FAILURE;
+  rl_cli_report(L, RL_PROGNAME, status);
+  lua_close(L); /* closes the output files that are still open */
+  return result;
+}
+
+/* }================================================================== */
