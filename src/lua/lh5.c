@@ -1,0 +1,231 @@
+/*
+** rodlab.open: reading output files back from Lua (docs/output.md).
+** Buffers are Lua userdata or Lua buffers, so an error raised while
+** building a result leaks nothing.
+*/
+#include <string.h>
+
+#include "io/h5read.h"
+#include "lua/lrodlab.h"
+
+typedef struct lh5 {
+  rl_h5file *f; /* NULL once closed */
+} lh5;
+
+static lh5 *check_h5(lua_State *L, int idx) {
+  return luaL_checkudata(L, idx, RL_H5_MT);
+}
+
+static rl_h5file *check_open(lua_State *L, const char *fn) {
+  lh5 *h = check_h5(L, 1);
+  if (!h->f) luaL_error(L, "%s: the file is closed", fn);
+  return h->f;
+}
+
+/* rodlab.open(path) -> file */
+static int l_open(lua_State *L) {
+  const char *path = luaL_checkstring(L, 1);
+  lh5 *h = lua_newuserdatauv(L, sizeof *h, 0);
+  h->f = NULL;
+  luaL_setmetatable(L, RL_H5_MT);
+  char err[512];
+  h->f = rl_h5file_open(path, err, sizeof err);
+  if (!h->f) return luaL_error(L, "rodlab.open: %s", err);
+  return 1;
+}
+
+/* A name of known length len from get (a member or an attribute name). */
+typedef long (*name_fn)(rl_h5file *f, const char *obj, size_t idx, char *buf,
+                        size_t buflen, char *err, size_t errlen);
+
+static long member_name(rl_h5file *f, const char *obj, size_t idx, char *buf,
+                        size_t buflen, char *err, size_t errlen) {
+  return rl_h5file_member(f, obj, idx, buf, buflen, NULL, err, errlen);
+}
+
+static void push_name(lua_State *L, const char *fn, rl_h5file *f, const char *obj,
+                      size_t idx, size_t len, name_fn get) {
+  char err[512];
+  luaL_Buffer b;
+  char *p = luaL_buffinitsize(L, &b, len + 1);
+  if (get(f, obj, idx, p, len + 1, err, sizeof err) < 0) luaL_error(L, "%s: %s", fn, err);
+  luaL_pushresultsize(&b, len);
+}
+
+/* file:list([group = "/"]) -> { names }, { name = "group" | "dataset" | "other" } */
+static int f_list(lua_State *L) {
+  const char *fn = "rodlab.h5file:list";
+  rl_h5file *f = check_open(L, fn);
+  const char *group = luaL_optstring(L, 2, "/");
+  char err[512];
+  size_t count;
+  if (rl_h5file_nmembers(f, group, &count, err, sizeof err) < 0)
+    return luaL_error(L, "%s: %s", fn, err);
+  static const char *const kinds[] = {"group", "dataset", "other"};
+  lua_createtable(L, (int)count, 0);
+  lua_createtable(L, 0, (int)count);
+  for (size_t i = 0; i < count; i++) {
+    int kind;
+    long len = rl_h5file_member(f, group, i, NULL, 0, &kind, err, sizeof err);
+    if (len < 0) return luaL_error(L, "%s: %s", fn, err);
+    push_name(L, fn, f, group, i, (size_t)len, member_name);
+    lua_pushvalue(L, -1);
+    lua_rawseti(L, -4, (lua_Integer)i + 1);
+    lua_pushstring(L, kinds[kind]);
+    lua_rawset(L, -3);
+  }
+  return 2;
+}
+
+/* Nested tables of dims[level..rank-1] from buf, advancing *pos. */
+static void push_nested(lua_State *L, const double *buf, const size_t *dims, int rank,
+                        int level, size_t *pos) {
+  if (level == rank) {
+    lua_pushnumber(L, buf[(*pos)++]);
+    return;
+  }
+  luaL_checkstack(L, 2, "dataset too deeply nested");
+  lua_createtable(L, (int)dims[level], 0);
+  for (size_t i = 0; i < dims[level]; i++) {
+    push_nested(L, buf, dims, rank, level + 1, pos);
+    lua_rawseti(L, -2, (lua_Integer)i + 1);
+  }
+}
+
+/* file:read(name) -> nested tables (a number for a scalar), { dims } */
+static int f_read(lua_State *L) {
+  const char *fn = "rodlab.h5file:read";
+  rl_h5file *f = check_open(L, fn);
+  const char *name = luaL_checkstring(L, 2);
+  char err[512];
+  int rank;
+  size_t dims[RL_H5_MAXRANK], count = 1;
+  if (rl_h5file_dims(f, name, &rank, dims, err, sizeof err) < 0)
+    return luaL_error(L, "%s: %s", fn, err);
+  for (int i = 0; i < rank; i++) count *= dims[i];
+  double *buf = lua_newuserdatauv(L, (count ? count : 1) * sizeof *buf, 0);
+  if (rl_h5file_read(f, name, buf, count, err, sizeof err) < 0)
+    return luaL_error(L, "%s: %s", fn, err);
+  size_t pos = 0;
+  push_nested(L, buf, dims, rank, 0, &pos);
+  lua_createtable(L, rank, 0);
+  for (int i = 0; i < rank; i++) {
+    lua_pushinteger(L, (lua_Integer)dims[i]);
+    lua_rawseti(L, -2, i + 1);
+  }
+  return 2;
+}
+
+/* One attribute's value: a number, an array of numbers or a string. */
+static void push_attr(lua_State *L, const char *fn, rl_h5file *f, const char *obj,
+                      const char *name) {
+  char err[512];
+  int kind;
+  size_t len;
+  if (rl_h5file_attr_info(f, obj, name, &kind, &len, err, sizeof err) < 0)
+    luaL_error(L, "%s: %s", fn, err);
+  if (kind == RL_H5_STRING) {
+    luaL_Buffer b;
+    char *p = luaL_buffinitsize(L, &b, len + 1);
+    if (rl_h5file_attr_string(f, obj, name, p, len + 1, err, sizeof err) < 0)
+      luaL_error(L, "%s: %s", fn, err);
+    luaL_pushresultsize(&b, len);
+    return;
+  }
+  double *v = lua_newuserdatauv(L, (len ? len : 1) * sizeof *v, 0);
+  if (rl_h5file_attr_numbers(f, obj, name, v, len, err, sizeof err) < 0)
+    luaL_error(L, "%s: %s", fn, err);
+  if (len == 1) {
+    lua_pushnumber(L, v[0]);
+  } else {
+    lua_createtable(L, (int)len, 0);
+    for (size_t i = 0; i < len; i++) {
+      lua_pushnumber(L, v[i]);
+      lua_rawseti(L, -2, (lua_Integer)i + 1);
+    }
+  }
+  lua_remove(L, -2); /* the buffer */
+}
+
+/* file:attrs([object = "/"]) -> { name = number | { numbers } | string } */
+static int f_attrs(lua_State *L) {
+  const char *fn = "rodlab.h5file:attrs";
+  rl_h5file *f = check_open(L, fn);
+  const char *obj = luaL_optstring(L, 2, "/");
+  char err[512];
+  size_t count;
+  if (rl_h5file_nattrs(f, obj, &count, err, sizeof err) < 0)
+    return luaL_error(L, "%s: %s", fn, err);
+  lua_createtable(L, 0, (int)count);
+  for (size_t i = 0; i < count; i++) {
+    long len = rl_h5file_attr_name(f, obj, i, NULL, 0, err, sizeof err);
+    if (len < 0) return luaL_error(L, "%s: %s", fn, err);
+    push_name(L, fn, f, obj, i, (size_t)len, rl_h5file_attr_name);
+    push_attr(L, fn, f, obj, lua_tostring(L, -1));
+    lua_rawset(L, -3);
+  }
+  return 1;
+}
+
+/* file:records() -> the number of completed output records */
+static int f_records(lua_State *L) {
+  rl_h5file *f = check_open(L, "rodlab.h5file:records");
+  long n = rl_h5file_records(f);
+  lua_pushinteger(L, n < 0 ? 0 : n);
+  return 1;
+}
+
+/* file:path() -> the path it was opened with */
+static int f_path(lua_State *L) {
+  lua_pushstring(L, rl_h5file_path(check_open(L, "rodlab.h5file:path")));
+  return 1;
+}
+
+/* file:close(); closing twice is harmless (__close and __gc call it too) */
+static int f_close(lua_State *L) {
+  lh5 *h = check_h5(L, 1);
+  rl_h5file_close(h->f);
+  h->f = NULL;
+  return 0;
+}
+
+static int f_tostring(lua_State *L) {
+  lh5 *h = check_h5(L, 1);
+  if (!h->f) {
+    lua_pushliteral(L, "rodlab.h5file: closed");
+  } else {
+    long n = rl_h5file_records(h->f);
+    lua_pushfstring(L, "rodlab.h5file: %s (%I record%s)", rl_h5file_path(h->f),
+                    (lua_Integer)(n < 0 ? 0 : n), n == 1 ? "" : "s");
+  }
+  return 1;
+}
+
+static const luaL_Reg h5_methods[] = {
+  {"list", f_list},
+  {"read", f_read},
+  {"attrs", f_attrs},
+  {"records", f_records},
+  {"path", f_path},
+  {"close", f_close},
+  {NULL, NULL}
+};
+
+static const luaL_Reg h5_metamethods[] = {
+  {"__index", NULL}, /* placeholder, set to the method table */
+  {"__gc", f_close},
+  {"__close", f_close},
+  {"__tostring", f_tostring},
+  {NULL, NULL}
+};
+
+void rl_lua_open_h5(lua_State *L) {
+  luaL_newmetatable(L, RL_H5_MT);
+  luaL_setfuncs(L, h5_metamethods, 0);
+  luaL_newlibtable(L, h5_methods);
+  luaL_setfuncs(L, h5_methods, 0);
+  lua_setfield(L, -2, "__index");
+  lua_pop(L, 1);
+  lua_pushcfunction(L, l_open);
+  lua_setfield(L, -2, "open");
+}
