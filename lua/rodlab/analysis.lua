@@ -239,4 +239,46 @@ function analysis.reldiff(ours, theirs)
   return (ours - theirs) / math.abs(theirs)
 end
 
+-- Number of helical turns of a centreline: the helix axis is the mean of
+-- the cross products of consecutive tangent changes; the tangents projected
+-- on the plane normal to it turn by 2 pi per turn. Returns turns, axis.
+function analysis.turns(pos)
+  local t = {}
+  for k = 1, #pos - 1 do
+    local d = sub(pos[k + 1], pos[k])
+    local l = norm(d)
+    t[k] = { d[1] / l, d[2] / l, d[3] / l }
+  end
+  local axis = { 0, 0, 0 }
+  for k = 1, #t - 2 do
+    local u, w = sub(t[k + 1], t[k]), sub(t[k + 2], t[k + 1])
+    local c = { u[2] * w[3] - u[3] * w[2], u[3] * w[1] - u[1] * w[3], u[1] * w[2] - u[2] * w[1] }
+    for i = 1, 3 do axis[i] = axis[i] + c[i] end
+  end
+  local la = norm(axis)
+  if la == 0 then return 0, { 0, 0, 1 } end
+  axis = { axis[1] / la, axis[2] / la, axis[3] / la }
+  local function project(v)
+    local a = dot(v, axis)
+    return { v[1] - a * axis[1], v[2] - a * axis[2], v[3] - a * axis[3] }
+  end
+  local angle = 0
+  for k = 1, #t - 1 do
+    local p, q = project(t[k]), project(t[k + 1])
+    local c = { p[2] * q[3] - p[3] * q[2], p[3] * q[1] - p[1] * q[3], p[1] * q[2] - p[2] * q[1] }
+    angle = angle + math.atan(dot(c, axis), dot(p, q))
+  end
+  return math.abs(angle) / (2 * math.pi), axis
+end
+
+-- Local maxima of a series above a threshold (e.g. curvature peaks where a
+-- rod buckles or loops). Returns the indices.
+function analysis.peaks(v, threshold)
+  local out = {}
+  for i = 2, #v - 1 do
+    if v[i] > threshold and v[i] >= v[i - 1] and v[i] > v[i + 1] then out[#out + 1] = i end
+  end
+  return out
+end
+
 return analysis

@@ -54,9 +54,8 @@ end
 -- Output options of sim:run for file `path`, or none if path is "".
 local function output(opts, path, every)
   if path and path ~= "" then
-    os.remove(path) -- a scenario rerun replaces its own file
-    os.remove((path:gsub("%.h5$", "") .. ".xdmf"))
-    opts.output, opts.every = path, every
+    -- a scenario rerun replaces its own file
+    opts.output, opts.every, opts.overwrite = path, every, true
   end
   return opts
 end
@@ -95,10 +94,9 @@ function thesis.relax(P, path)
 end
 
 -- Run sim to t_end (s), calling sample(sim) at the start and after every
--- `every` steps (through sim:run's Lua stop function, which never stops the
+-- `every` steps (sim:run checks its stop function before the first step) (through sim:run's Lua stop function, which never stops the
 -- run itself). Writes path every `every` steps. Returns the run record.
 function thesis.sampled(sim, t_end, every, sample, path)
-  sample(sim)
   local opts = output({ t_end = t_end, check_every = every,
                         stop = function(s) sample(s); return false end }, path, every)
   return run(sim, opts)
@@ -166,6 +164,55 @@ function thesis.relax_sweep(spec)
       spec.id, label, r.steps, r.thesis_steps, tostring(published[v] or "-"), r.energy.total, r.wall))
   end
   return result
+end
+
+-- A general run: P has the standard keys plus
+--   k1, k2, k3 (constant Omega) or wave = { kappa, tau, sigma } (Eq. 4.11),
+--   S (tether stiffness at node 1, anchor at the origin; 0 = free ends),
+--   helix = { radius, rise } for an Eq. 4.10 start (else straight),
+--   t_end (s), every (steps between samples and output records).
+-- Tracks nodes 1, the middle and the last. Returns the run record with
+-- data (thesis.tracker), pos (final positions), vel (final velocities).
+function thesis.shape_run(P, path)
+  local opts = { n = P.n, ds = P.ds }
+  if P.helix then opts.helix = { radius = P.helix[1], rise = P.helix[2] } end
+  local rod = rodlab.rod(opts)
+  rod:moduli(moduli(P))
+  if P.wave then
+    rod:intrinsic(rodlab.wave.helical { kappa = P.wave[1], tau = P.wave[2], sigma = P.wave[3] })
+  else
+    rod:intrinsic { P.k1, P.k2, P.k3 }
+  end
+  if P.S and P.S > 0 then rod:tether { node = 1, stiffness = P.S, anchor = { 0, 0, 0 } } end
+  local sim = rodlab.sim { rods = { rod }, mu = P.mu, eps = P.eps, dt = P.dt }
+  local mid = (P.n + 1) // 2
+  local sample, data = thesis.tracker(rod, { 1, mid, P.n })
+  local r = thesis.sampled(sim, P.t_end, P.every, sample, path)
+  r.data, r.mid = data, mid
+  r.pos = rod:positions()
+  r.steps, r.t = sim.steps, sim.t
+  r.energy = energy_table(sim:energy())
+  local okv, vel = pcall(sim.velocities, sim)
+  r.vel = okv and vel or nil
+  r.frames = rod:frames()
+  return r, sim, rod
+end
+
+-- Max of a series.
+function thesis.max(v)
+  local m = -math.huge
+  for i = 1, #v do if v[i] > m then m = v[i] end end
+  return m
+end
+
+-- The series value at the sample nearest to time s.
+function thesis.at(data, key, s)
+  local best, bi = math.huge, 1
+  for i = 1, #data.t do
+    local d = math.abs(data.t[i] - s)
+    if d < best then best, bi = d, i end
+  end
+  return data[key][bi], data.t[bi]
 end
 
 return thesis

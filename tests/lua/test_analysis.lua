@@ -173,4 +173,14 @@ do -- stopping criterion and the thesis' convention
   T.close(analysis.interp({ 0, 1 }, { 2, 4 }, 0.25), 2.5, 1e-15, "interp")
 end
 
+do -- turns of a rigid helix and curvature peaks
+  local r, c, ds = 0.5, 0.4, 0.01
+  local pos = helix_points(r, c, ds, 1001)
+  local want = 10 / (2 * pi * math.sqrt(r * r + c * c))
+  local q = analysis.turns(pos)
+  T.close(q, want, 2e-3, "turns of a helix of arc length 10", true)
+  local p = analysis.peaks({ 0, 1, 0, 3, 2, 5, 1 }, 2)
+  T.check(#p == 2 and p[1] == 4 and p[2] == 6, "peaks above 2 at 4 and 6")
+end
+
 T.report()
