@@ -87,12 +87,16 @@ static int attr_double(hid_t obj, const char *name, double v) {
   return attr_doubles(obj, name, &v, 1);
 }
 
-static int attr_long(hid_t obj, const char *name, long long v) {
-  hid_t space = H5Screate(H5S_SCALAR);
+static int attr_longs(hid_t obj, const char *name, const long long *v, hsize_t len) {
+  hid_t space = len == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &len, NULL);
   if (space < 0) return -1;
-  int rc = attr_write(obj, name, H5T_NATIVE_LLONG, space, &v);
+  int rc = attr_write(obj, name, H5T_NATIVE_LLONG, space, v);
   H5Sclose(space);
   return rc;
+}
+
+static int attr_long(hid_t obj, const char *name, long long v) {
+  return attr_longs(obj, name, &v, 1);
 }
 
 /* A fixed-length, NUL-terminated UTF-8 string: what h5py and h5dump show as
@@ -258,18 +262,22 @@ static int write_rod_attrs(hid_t g, const rl_rod *rod) {
   size_t nt = rl_rod_ntethers(rod);
   if (attr_long(g, "ntethers", (long long)nt) < 0) return -1;
   if (nt == 0) return 0;
-  double *buf = malloc(5 * nt * sizeof *buf);
-  if (!buf) return -1;
-  double *node = buf, *stiff = buf + nt, *anchor = buf + 2 * nt;
-  for (size_t k = 0; k < nt; k++) {
-    const rl_tether *t = rl_rod_tether(rod, k);
-    node[k] = (double)(t->node + 1); /* 1-based, as in Lua */
-    stiff[k] = t->stiffness;
-    memcpy(anchor + 3 * k, t->anchor, sizeof t->anchor);
+  long long *node = malloc(nt * sizeof *node);
+  double *buf = malloc(4 * nt * sizeof *buf);
+  int rc = -1;
+  if (node && buf) {
+    double *stiff = buf, *anchor = buf + nt;
+    for (size_t k = 0; k < nt; k++) {
+      const rl_tether *t = rl_rod_tether(rod, k);
+      node[k] = (long long)t->node + 1; /* 1-based, as in Lua */
+      stiff[k] = t->stiffness;
+      memcpy(anchor + 3 * k, t->anchor, sizeof t->anchor);
+    }
+    rc = attr_longs(g, "tether_node", node, nt) < 0 ||
+         attr_doubles(g, "tether_stiffness", stiff, nt) < 0 ||
+         attr_doubles(g, "tether_anchor", anchor, 3 * nt) < 0 ? -1 : 0;
   }
-  int rc = attr_doubles(g, "tether_node", node, nt) < 0 ||
-           attr_doubles(g, "tether_stiffness", stiff, nt) < 0 ||
-           attr_doubles(g, "tether_anchor", anchor, 3 * nt) < 0 ? -1 : 0;
+  free(node);
   free(buf);
   return rc;
 }

@@ -215,6 +215,17 @@ int rl_h5file_read(rl_h5file *f, const char *dataset, double *buf, size_t count,
   return rc < 0 ? fail(f, err, errlen, "cannot read dataset '%s'", dataset) : 0;
 }
 
+int rl_h5file_is_integer(rl_h5file *f, const char *dataset, char *err, size_t errlen) {
+  hid_t d = open_kind(f, dataset, H5I_DATASET, "dataset", err, errlen);
+  if (d < 0) return -1;
+  hid_t type = H5Dget_type(d);
+  H5Dclose(d);
+  if (type < 0) return fail(f, err, errlen, "cannot read the type of '%s'", dataset);
+  int is = H5Tget_class(type) == H5T_INTEGER;
+  H5Tclose(type);
+  return is;
+}
+
 /* Attributes. */
 
 static herr_t count_attr(hid_t loc, const char *name, const H5A_info_t *info, void *ud) {
@@ -302,7 +313,7 @@ int rl_h5file_attr_info(rl_h5file *f, const char *obj, const char *name, int *ki
   int rc = 0;
   hid_t type = H5Aget_type(a), space = H5Aget_space(a);
   if (type >= 0 && space >= 0 && numeric_class(type)) {
-    *kind = RL_H5_NUMBER;
+    *kind = H5Tget_class(type) == H5T_INTEGER ? RL_H5_INTEGER : RL_H5_NUMBER;
     *len = (size_t)H5Sget_simple_extent_npoints(space);
   } else if (type >= 0 && H5Tget_class(type) == H5T_STRING) {
     char *s = read_string(a);
@@ -328,7 +339,7 @@ int rl_h5file_attr_numbers(rl_h5file *f, const char *obj, const char *name,
   int kind;
   size_t have;
   if (rl_h5file_attr_info(f, obj, name, &kind, &have, err, errlen) < 0) return -1;
-  if (kind != RL_H5_NUMBER || have != len) {
+  if (kind == RL_H5_STRING || have != len) {
     snprintf(err, errlen, "attribute '%s' of '%s' in '%s' is not %zu number%s", name,
              obj, f->path, len, len == 1 ? "" : "s");
     return -1;

@@ -15,7 +15,7 @@
 typedef struct rl_h5file rl_h5file;
 
 enum { RL_H5_GROUP, RL_H5_DATASET, RL_H5_OTHER };
-enum { RL_H5_NUMBER, RL_H5_STRING };
+enum { RL_H5_NUMBER, RL_H5_INTEGER, RL_H5_STRING };
 
 rl_h5file *rl_h5file_open(const char *path, char *err, size_t errlen);
 void rl_h5file_close(rl_h5file *f); /* f may be NULL */
@@ -37,13 +37,16 @@ int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
                    size_t dims[RL_H5_MAXRANK], char *err, size_t errlen);
 int rl_h5file_read(rl_h5file *f, const char *dataset, double *buf, size_t count,
                    char *err, size_t errlen);
+/* 1 if the dataset stores integers (still read as doubles), 0 if not. */
+int rl_h5file_is_integer(rl_h5file *f, const char *dataset, char *err, size_t errlen);
 
 /* Attributes of a group or dataset, in name order (same conventions). */
 int rl_h5file_nattrs(rl_h5file *f, const char *obj, size_t *count, char *err,
                      size_t errlen);
 long rl_h5file_attr_name(rl_h5file *f, const char *obj, size_t idx, char *name,
                          size_t namelen, char *err, size_t errlen);
-/* kind RL_H5_NUMBER: len numbers; RL_H5_STRING: a string of len bytes. */
+/* kind RL_H5_NUMBER or RL_H5_INTEGER (stored as integers): len numbers;
+   RL_H5_STRING: a string of len bytes. */
 int rl_h5file_attr_info(rl_h5file *f, const char *obj, const char *name, int *kind,
                         size_t *len, char *err, size_t errlen);
 int rl_h5file_attr_numbers(rl_h5file *f, const char *obj, const char *name,

@@ -77,17 +77,25 @@ static int f_list(lua_State *L) {
   return 2;
 }
 
+/* Integers stored as integers come back as Lua integers (step counts,
+   node numbers), other values as floats. */
+static void push_value(lua_State *L, double v, int integer) {
+  lua_Integer i;
+  if (integer && lua_numbertointeger(v, &i)) lua_pushinteger(L, i);
+  else lua_pushnumber(L, v);
+}
+
 /* Nested tables of dims[level..rank-1] from buf, advancing *pos. */
 static void push_nested(lua_State *L, const double *buf, const size_t *dims, int rank,
-                        int level, size_t *pos) {
+                        int level, size_t *pos, int integer) {
   if (level == rank) {
-    lua_pushnumber(L, buf[(*pos)++]);
+    push_value(L, buf[(*pos)++], integer);
     return;
   }
   luaL_checkstack(L, 2, "dataset too deeply nested");
   lua_createtable(L, (int)dims[level], 0);
   for (size_t i = 0; i < dims[level]; i++) {
-    push_nested(L, buf, dims, rank, level + 1, pos);
+    push_nested(L, buf, dims, rank, level + 1, pos, integer);
     lua_rawseti(L, -2, (lua_Integer)i + 1);
   }
 }
@@ -100,14 +108,15 @@ static int f_read(lua_State *L) {
   char err[512];
   int rank;
   size_t dims[RL_H5_MAXRANK], count = 1;
-  if (rl_h5file_dims(f, name, &rank, dims, err, sizeof err) < 0)
+  int integer = rl_h5file_is_integer(f, name, err, sizeof err);
+  if (integer < 0 || rl_h5file_dims(f, name, &rank, dims, err, sizeof err) < 0)
     return luaL_error(L, "%s: %s", fn, err);
   for (int i = 0; i < rank; i++) count *= dims[i];
   double *buf = lua_newuserdatauv(L, (count ? count : 1) * sizeof *buf, 0);
   if (rl_h5file_read(f, name, buf, count, err, sizeof err) < 0)
     return luaL_error(L, "%s: %s", fn, err);
   size_t pos = 0;
-  push_nested(L, buf, dims, rank, 0, &pos);
+  push_nested(L, buf, dims, rank, 0, &pos, integer);
   lua_createtable(L, rank, 0);
   for (int i = 0; i < rank; i++) {
     lua_pushinteger(L, (lua_Integer)dims[i]);
@@ -136,11 +145,11 @@ static void push_attr(lua_State *L, const char *fn, rl_h5file *f, const char *ob
   if (rl_h5file_attr_numbers(f, obj, name, v, len, err, sizeof err) < 0)
     luaL_error(L, "%s: %s", fn, err);
   if (len == 1) {
-    lua_pushnumber(L, v[0]);
+    push_value(L, v[0], kind == RL_H5_INTEGER);
   } else {
     lua_createtable(L, (int)len, 0);
     for (size_t i = 0; i < len; i++) {
-      lua_pushnumber(L, v[i]);
+      push_value(L, v[i], kind == RL_H5_INTEGER);
       lua_rawseti(L, -2, (lua_Integer)i + 1);
     }
   }
