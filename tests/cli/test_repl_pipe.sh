@@ -1,0 +1,93 @@
+#!/bin/bash
+# The REPL driven through a pipe: expressions print their value, incomplete
+# statements continue, an error does not end the session, no prompts are
+# written. $1 is the rodlab binary, $2 the source directory.
+set -u
+rodlab=$(realpath "$1")
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+passed=0 failed=0
+
+check() {
+  local name=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+    echo "ok: $name"
+  else
+    failed=$((failed + 1))
+    echo "FAILED: $name"
+    echo "  stdout: $(head -c 600 "$tmp/out")"
+    echo "  stderr: $(head -c 600 "$tmp/err")"
+  fi
+}
+
+# input LINE...: the lines the next repl reads on its stdin.
+input() { printf '%s\n' "$@" >"$tmp/in"; }
+# repl ARGS...: runs rodlab with stdin from the input file (a pipe, not a
+# terminal), keeping stdout, stderr and the exit status.
+repl() {
+  cat "$tmp/in" | "$rodlab" "$@" >"$tmp/out" 2>"$tmp/err"
+  status=${PIPESTATUS[1]}
+}
+
+has() { grep -qF -- "$2" "$tmp/$1"; }
+# line N TEXT: line N of stdout is exactly TEXT.
+line() { [ "$(sed -n "$1p" "$tmp/out")" = "$2" ]; }
+
+cd "$tmp"
+
+input 'print(1+1)'
+repl
+check "echo 'print(1+1)' | rodlab exits 0" test "$status" -eq 0
+check "... and prints 2, without a prompt" eval '[ "$(cat "$tmp/out")" = 2 ]'
+
+input '1 + 2' '"a", 2^10' '=math.pi > 3'
+repl
+check "expressions print their values" eval 'line 1 3 && line 2 "a	1024.0" && line 3 true'
+
+input 'local s = 0' 'for i = 1, 4 do' '  s = s + i' 'end' 'total = 0' \
+              'for i = 1, 4 do' 'total = total + i' 'end' 'total'
+repl
+check "an incomplete statement continues on the next lines" line 1 10
+
+input 'function f(x)' '  return x * 3' 'end' 'print(f(' '5' '))'
+repl
+check "a call spread over lines" line 1 15
+
+input 'x = 7' 'error("first")' 'nosuch.field = 1' 'x * 6'
+repl
+check "errors do not end the session" line 1 42
+check "an error prints its message" has err "stdin:1: first"
+check "an error prints a traceback" has err "stack traceback:"
+check "the second error is reported too" has err "attempt to index a nil value (global 'nosuch')"
+check "a session with errors exits 1 on a pipe" test "$status" -eq 1
+
+input 'x = = 1' 'print("after")'
+repl
+check "a syntax error is reported and the session goes on" \
+  eval 'has err "stdin:1:" && line 1 after'
+
+input 'for i = 1, 2 do'
+repl
+check "input ending inside a statement reports <eof>" has err "near <eof>"
+
+input 'r = rodlab.rod{ n = 5, ds = 0.1 }' 'type(r)' '#r:positions()'
+repl
+check "rodlab is loaded in the REPL" eval 'line 1 userdata && line 2 5'
+
+printf '%s\n' 'print(k, rodlab.arg("k", 0))' >"$tmp/script.lua"
+input 'print("repl", k2)'
+repl -i "$tmp/script.lua"
+check "-i runs the script, then the REPL" eval 'line 1 "nil	0" && line 2 "repl	nil"'
+printf '%s\n' 'k2 = rodlab.arg("k", 0) * 2' >"$tmp/script.lua"
+input 'k2'
+repl -i "$tmp/script.lua" k=21
+check "-i keeps the script's globals and parameters" eval 'test "$status" -eq 0 && line 1 42'
+
+input 'print("x")'
+repl repl
+check "'rodlab repl' reads the pipe too" eval 'test "$status" -eq 0 && line 1 x'
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
