@@ -215,4 +215,14 @@ function thesis.at(data, key, s)
   return data[key][bi], data.t[bi]
 end
 
+-- Positions of the Eq. 4.10 helix start, for comparisons with it.
+function thesis.initial_helix(n, ds, r, h)
+  local S, pos = math.sqrt((2 * math.pi * r) ^ 2 + h ^ 2), {}
+  for k = 1, n do
+    local a = 2 * math.pi * (k - 1) * ds / S
+    pos[k] = { -r * math.sin(a), r - r * math.cos(a), h * (k - 1) * ds / S }
+  end
+  return pos
+end
+
 return thesis

@@ -1,0 +1,69 @@
+-- Thesis Section 4.2.2, Table 4.8, Fig. 4.8-4.9: a rod started as the helix
+-- (r, h) = (0.5, 2.5) um of Eq. 4.10 (node 1 at the origin), tethered there
+-- (Eq. 4.6), with Omega = (1.22, 0, tau) um^-1: Case 4 tau = pi/2, Case 5
+-- tau = pi, Case 6 tau = 2 pi. Thesis outcomes: Case 4 reaches 4.5 turns,
+-- bend energy rises first then falls; Case 5 buckles near the bottom; Case 6
+-- loops (three major loops). Table 4.8's prescribed radii 0.38, 0.73, 0.04 um
+-- do not follow from its Omega (Eq. 4.7-4.8 give 0.308, 0.107, 0.030).
+-- Parameters: n = 150, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
+-- a = 3.5e-3 pN um^2, b = 0.8 pN, t_end = 0.01 s, samples every 1000 steps.
+-- Reading 2: both tether readings, (a) mu = 8.9e-7, S = 50 and (b)
+-- mu = 8.9e-8, S ds = 5 (readings=a,b).
+--   rodlab run scenarios/thesis/tether_helix.lua cases=4 readings=b
+local thesis = require("rodlab.thesis")
+local helix = require("rodlab.helix")
+local analysis = require("rodlab.analysis")
+
+local defaults = { t_end = 0.01, every = 1000, outdir = "runs", k1 = 1.22 }
+for k, v in pairs(thesis.standard) do defaults[k] = v end
+defaults.n = 150
+local P = thesis.params(defaults)
+local cases = thesis.list("cases", "4,5,6")
+local readings = thesis.list("readings", "a,b")
+local spec = { [4] = { tau = math.pi / 2, radius = 0.38 }, [5] = { tau = math.pi, radius = 0.73 },
+               [6] = { tau = 2 * math.pi, radius = 0.04 } }
+
+local result = { id = "tether_helix", title = "Table 4.8, tethered rod started as a helix",
+                 rows = {}, runs = {}, wall = 0 }
+local function row(...) result.rows[#result.rows + 1] = thesis.row(...) end
+for _, c in ipairs(cases) do
+  local sp = spec[c]
+  local r_pre = helix.to_rh(P.k1, sp.tau)
+  row("Case " .. c, "prescribed radius from Omega (Eq. 4.7-4.8), um", sp.radius, r_pre, "um", "rel:0.05",
+    "Table 4.8 prints radii that its own Omega does not give")
+  for _, rd in ipairs(readings) do
+    local R = thesis.readings[rd]
+    local Q = {}
+    for k, v in pairs(P) do Q[k] = v end
+    Q.k2, Q.k3, Q.mu, Q.S, Q.helix = 0, sp.tau, R.mu, R.S, { 0.5, 2.5 }
+    local name = string.format("tether_helix_case%d_%s", c, rd)
+    local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
+    r.label, r.name = "Case " .. c .. " (" .. rd .. ")", name
+    result.wall = result.wall + r.wall
+    result.runs[#result.runs + 1] = r
+    local label = string.format("Case %d, reading (%s)", c, rd)
+    if r.error then
+      row(label, "run", nil, nil, "", "none", "stopped: " .. r.error)
+    else
+      local turns = analysis.turns(r.pos)
+      local b0, bmax, bend = r.data.bend[1], thesis.max(r.data.bend), r.data.bend[#r.data.bend]
+      local _, kap = analysis.curvature(r.pos)
+      local imax, kmax = 1, 0
+      for i = 1, #kap do if kap[i] > kmax then imax, kmax = i, kap[i] end end
+      local loops = #analysis.peaks(kap, 2 * math.sqrt(P.k1 ^ 2))
+      print(string.format("%s: turns %.2f, bend %.3g -> max %.3g -> %.3g fJ, E end %.3g, max curvature %.3g at node %d, %d peaks, %.1f s",
+        label, turns, b0, bmax, bend, r.energy.total, kmax, imax + 1, loops, r.wall))
+      if c == 4 then
+        row(label, "turns reached", 4.5, turns, "", "rel:0.1",
+          string.format("initial turns %.2f; bend energy %.3g -> max %.3g -> %.3g fJ (thesis: rises, then falls)",
+            analysis.turns(thesis.initial_helix(P.n, P.ds, 0.5, 2.5)), b0, bmax, bend))
+      elseif c == 5 then
+        row(label, "node of maximum curvature (thesis: buckles near the bottom)", nil, imax + 1, "", "none")
+      else
+        row(label, "curvature peaks above 2 kappa (thesis: three major loops)", 3, loops, "", "exact",
+          string.format("min distance between nodes >= 10 apart %.3g um", analysis.min_distance(r.pos, 10)))
+      end
+    end
+  end
+end
+return result
