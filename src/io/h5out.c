@@ -234,7 +234,10 @@ static int write_rod_attrs(hid_t g, const rl_rod *rod) {
   static const char *const a_names[3] = {"a1", "a2", "a3"};
   static const char *const b_names[3] = {"b1", "b2", "b3"};
   if (attr_long(g, "n", (long long)rl_rod_n(rod)) < 0 ||
-      attr_double(g, "ds", rl_rod_ds(rod)) < 0)
+      attr_double(g, "ds", rl_rod_ds(rod)) < 0 ||
+      attr_string(g, "ds_units", "um") < 0 ||
+      attr_string(g, "a_units", "pN um^2") < 0 ||
+      attr_string(g, "b_units", "pN") < 0)
     return -1;
   for (int i = 0; i < 3; i++)
     if (attr_double(g, a_names[i], mod.a[i]) < 0 ||
@@ -243,7 +246,8 @@ static int write_rod_attrs(hid_t g, const rl_rod *rod) {
   switch (rl_rod_omega_kind(rod)) {
   case RL_OMEGA_CONST:
     if (attr_string(g, "omega_kind", "const") < 0 ||
-        attr_doubles(g, "omega", rl_rod_omega_const(rod), 3) < 0)
+        attr_doubles(g, "omega", rl_rod_omega_const(rod), 3) < 0 ||
+        attr_string(g, "omega_units", "um^-1") < 0)
       return -1;
     break;
   case RL_OMEGA_WAVE: {
@@ -251,7 +255,10 @@ static int write_rod_attrs(hid_t g, const rl_rod *rod) {
     if (attr_string(g, "omega_kind", "helical-wave") < 0 ||
         attr_double(g, "kappa1", w->kappa1) < 0 ||
         attr_double(g, "kappa2", w->kappa2) < 0 ||
-        attr_double(g, "tau", w->tau) < 0 || attr_double(g, "sigma", w->sigma) < 0)
+        attr_double(g, "tau", w->tau) < 0 || attr_double(g, "sigma", w->sigma) < 0 ||
+        attr_string(g, "kappa_units", "um^-1") < 0 ||
+        attr_string(g, "tau_units", "um^-1") < 0 ||
+        attr_string(g, "sigma_units", "um s^-1") < 0)
       return -1;
     break;
   }
@@ -275,7 +282,9 @@ static int write_rod_attrs(hid_t g, const rl_rod *rod) {
     }
     rc = attr_longs(g, "tether_node", node, nt) < 0 ||
          attr_doubles(g, "tether_stiffness", stiff, nt) < 0 ||
-         attr_doubles(g, "tether_anchor", anchor, 3 * nt) < 0 ? -1 : 0;
+         attr_doubles(g, "tether_anchor", anchor, 3 * nt) < 0 ||
+         attr_string(g, "tether_stiffness_units", "pN um^-1") < 0 ||
+         attr_string(g, "tether_anchor_units", "um") < 0 ? -1 : 0;
   }
   free(node);
   free(buf);
