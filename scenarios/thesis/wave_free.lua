@@ -1,0 +1,100 @@
+-- Thesis Section 4.3.1, Tables 4.9-4.11, Fig. 4.14-4.20, Sims 1-10: a free
+-- straight rod (Eq. 4.1) driven by the helical bending wave of Eq. 4.11,
+-- Omega(s,t) = (kappa cos(tau(s + sigma t)), -kappa sin(tau(s + sigma t)), 0).
+-- Standard set (Table 4.9): n = 100, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
+-- a = 3.5e-3 pN um^2, b = 0.8 pN, (r, p) = (1, 3) um -> kappa = 0.1,
+-- tau = 0.3 um^-1 by Eq. 4.13, sigma = 2e4 um/s.
+-- Sim 2-4: sigma = 5e4, 1e5, 2e5; Sim 5: a1 = a2 = 5.5e-3; Sim 6: mu x100;
+-- Sim 7: mu /10; Sim 8: (0.5, 2.5), sigma = 2e4; Sim 9: sigma = -1000;
+-- Sim 10: sigma = -2e4. Reading 3: (0.5, 2.5) is read by Eq. 4.7-4.8,
+-- (kappa, tau) = (1.2245, 0.9745), which the printed periods 2 pi/(0.9745
+-- sigma) confirm. Reading 1: the base viscosity mu_base = 8.9e-8 g um^-1 s^-1;
+-- Sims 6 and 7 scale it (the report also runs mu_base = 8.9e-7 to settle it).
+-- Reported: period T = 2 pi/(tau |sigma|); swimming speed of node 1 over the
+-- whole periods after the first `skip` periods (default 2) up to t_end, and
+-- the node-1 displacement over the whole run / t_end (the thesis' measure);
+-- amplitude of x at nodes 1, 50, 100 over that window; direction of travel.
+-- t_end: 0.01 s (Sim 9: 0.2 s = 2e6 steps, 0.1 s with t_end9=...).
+--   rodlab run scenarios/thesis/wave_free.lua sims=1,7 t_end=0.005
+local thesis = require("rodlab.thesis")
+local helix = require("rodlab.helix")
+local analysis = require("rodlab.analysis")
+
+local defaults = { t_end = 0.01, t_end9 = 0.2, every = 100, skip = 2, mu_base = 8.9e-8,
+                   outdir = "runs", tag = "" }
+for k, v in pairs(thesis.standard) do defaults[k] = v end
+local P = thesis.params(defaults)
+local sims = thesis.list("sims", "1,2,3,4,5,6,7,8,9,10")
+
+local k13, t13 = helix.from_rp(1, 3)
+local k25, t25 = helix.from_rh(0.5, 2.5)
+local spec = {
+  { T = 0.001, v = 0.8 },
+  { sigma = 5e4, T = 4.19e-4, v = 0.273 },
+  { sigma = 1e5, T = 2.0944e-4, v = 0.1426 },
+  { sigma = 2e5, T = 1.0472e-4, v = 0.0106 },
+  { a = 5.5e-3, T = 0.001, v = 1.8456 },
+  { mu = 100, T = 0.001, v = 1e-4 },
+  { mu = 0.1, T = 0.001, v = 22.7572 },
+  { rh = true, T = 3.2239e-4, v = 1442.2, dir = "-z" },
+  { rh = true, sigma = -1000, T = 0.0064, v = 217.3348, dir = "+z" },
+  { rh = true, sigma = -2e4, T = 3.2239e-4, v = 1437.4 },
+}
+
+local result = { id = "wave_free" .. P.tag, title = "Sims 1-10, free rod, helical bending wave (mu_base = "
+                 .. P.mu_base .. ")", rows = {}, runs = {}, wall = 0 }
+local function row(...) result.rows[#result.rows + 1] = thesis.row(...) end
+for _, i in ipairs(sims) do
+  local sp = spec[i]
+  local Q = {}
+  for k, v in pairs(P) do Q[k] = v end
+  local kappa, tau = k13, t13
+  if sp.rh then kappa, tau = k25, t25 end
+  local sigma = sp.sigma or 2e4
+  if sp.a then Q.a1, Q.a2 = sp.a, sp.a end
+  Q.mu = P.mu_base * (sp.mu or 1)
+  Q.wave = { kappa, tau, sigma }
+  if i == 9 then Q.t_end = P.t_end9 end
+  local T = helix.period(tau, sigma)
+  local name = string.format("wave_free_sim%d%s", i, P.tag)
+  local label = string.format("Sim %d (mu = %g)", i, Q.mu)
+  row(label, "period T = 2 pi/(tau sigma), s", sp.T, T, "s", "rel:0.01")
+  local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
+  r.label, r.name, r.sim, r.period, r.mu = label, name, i, T, Q.mu
+  result.wall = result.wall + r.wall
+  result.runs[#result.runs + 1] = r
+  if r.error then
+    row(label, "swimming speed, um/s", sp.v, nil, "um/s", "none", "stopped: " .. r.error)
+  else
+    local d = r.data
+    local from = math.min(P.skip * T, 0.5 * Q.t_end)
+    local ok, v, vel, win = pcall(analysis.speed, d.t, d.X[1], { period = T, from = from })
+    local X1 = d.X[1]
+    local disp = { X1[#X1][1] - X1[1][1], X1[#X1][2] - X1[1][2], X1[#X1][3] - X1[1][3] }
+    local vt = math.sqrt(disp[1] ^ 2 + disp[2] ^ 2 + disp[3] ^ 2) / r.t
+    r.v_thesis_way = vt
+    local amp = {}
+    for _, k in ipairs { 1, r.mid, Q.n } do
+      amp[#amp + 1] = analysis.amplitude(d.t, analysis.component(d.X[k], 1), ok and win.t0 or nil,
+        ok and win.t1 or nil)
+    end
+    r.amp, r.emax, r.vel = amp, thesis.max(d.total), ok and vel or disp
+    local note
+    if ok then
+      r.v, r.window = v, win
+      note = string.format("window %.4g-%.4g s (%d periods); displacement/t_end %.4g um/s; x amplitude nodes 1/%d/%d: %.3g/%.3g/%.3g um; E max %.3g, end %.3g fJ; towards %s",
+        win.t0, win.t1, win.periods, vt, r.mid, Q.n, amp[1], amp[2], amp[3], r.emax, r.energy.total,
+        analysis.direction(vel))
+    else
+      r.v = vt
+      note = "run shorter than skip + one period: displacement/t_end only"
+    end
+    row(label, "swimming speed of node 1, um/s", sp.v, r.v, "um/s", "rel:0.1", note)
+    if sp.dir then
+      row(label, "direction of travel", sp.dir, analysis.direction(r.vel), "", "exact")
+    end
+    print(label .. ": v = " .. string.format("%.4g", r.v) .. " um/s; " .. note
+      .. string.format("; %.1f s", r.wall))
+  end
+end
+return result
