@@ -1,0 +1,47 @@
+-- Thesis end of Section 4.2.2, Fig. 4.12-4.13: a straight rod (Eq. 4.1) with
+-- curvature only, Omega = (kappa1, 0, 0) um^-1, kappa1 in 5, 10, 15, 30, 45.
+-- The text says tethered, the caption free: both are run (ends=free,tethered;
+-- the tether under reading (b) of thesis-simulations.md, mu = 8.9e-8
+-- g um^-1 s^-1 with S ds = 5 pN/um; the free rod at mu = 8.9e-8, reading 1).
+-- Reported: the minimum distance between nodes at least `gap` = 10 apart
+-- (1 um of arc) at t_end, and whether it falls below contact = 0.1 um
+-- (self-contact, Fig. 4.12). Note kappa1 ds = 4.5 rad per segment at
+-- kappa1 = 45: the discretisation cannot resolve that loop.
+-- Other parameters: n = 100, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
+-- a = 3.5e-3 pN um^2, b = 0.8 pN, t_end = 0.002 s.
+--   rodlab run scenarios/thesis/curvature_only.lua kappas=5 ends=free
+local thesis = require("rodlab.thesis")
+local analysis = require("rodlab.analysis")
+
+local defaults = { t_end = 0.002, every = 500, outdir = "runs", gap = 10, contact = 0.1 }
+for k, v in pairs(thesis.standard) do defaults[k] = v end
+local P = thesis.params(defaults)
+local kappas = thesis.list("kappas", "5,10,15,30,45")
+local ends = thesis.list("ends", "free,tethered")
+local result = { id = "curvature_only", title = "Fig. 4.12-4.13, curvature only", rows = {}, runs = {}, wall = 0 }
+for _, e in ipairs(ends) do
+  for _, k in ipairs(kappas) do
+    local Q = {}
+    for key, v in pairs(P) do Q[key] = v end
+    Q.k1, Q.k2, Q.k3 = k, 0, 0
+    if e == "tethered" then Q.mu, Q.S = thesis.readings.b.mu, thesis.readings.b.S end
+    local name = string.format("curvature_only_%s_k%g", e, k)
+    local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
+    local label = string.format("kappa1 = %g, %s", k, e)
+    r.label, r.name = label, name
+    result.wall = result.wall + r.wall
+    result.runs[#result.runs + 1] = r
+    if r.error then
+      result.rows[#result.rows + 1] = thesis.row(label, "self-contact", nil, nil, "", "none", "stopped: " .. r.error)
+      print(label .. ": " .. r.error)
+    else
+      local d, i, j = analysis.min_distance(r.pos, P.gap)
+      r.dmin = d
+      local contact = d < P.contact and "contact" or "no contact"
+      result.rows[#result.rows + 1] = thesis.row(label, "self-contact (min distance, nodes >= " .. P.gap .. " apart)",
+        nil, contact, "", "none", string.format("min distance %.3g um between nodes %d and %d; E end %.3g fJ", d, i, j, r.energy.total))
+      print(string.format("%s: min distance %.3g um (nodes %d, %d), %s, %.1f s", label, d, i, j, contact, r.wall))
+    end
+  end
+end
+return result
