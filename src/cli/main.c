@@ -34,11 +34,18 @@ static volatile sig_atomic_t got_sigint = 0;
 ** ===================================================================
 */
 
-/* Hook set by laction: raises the error at the next Lua instruction. */
+/*
+** Hook set by laction: raises the error at the next Lua instruction or call,
+** unless a C loop took the interrupt (and cleared rl_interrupt): that loop
+** raises its own error, which says where it stopped.
+*/
 static void lstop(lua_State *L, lua_Debug *ar) {
   (void)ar;
   lua_sethook(L, NULL, 0, 0);
-  luaL_error(L, "interrupted!");
+  if (rl_interrupt) {
+    rl_interrupt = 0;
+    luaL_error(L, "interrupted!");
+  }
 }
 
 /*
