@@ -1,0 +1,333 @@
+/*
+** Rod mechanics (model.md "Internal force and moment" to "Energy"): forces
+** as the gradient of the energy, invariance under rigid motions, frames,
+** the discrete stress-free shapes, the thesis initial shapes.
+*/
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "rod/rod.h"
+#include "step/sim.h"
+
+#define PI 3.14159265358979323846
+
+static double rnd(void) { return 2.0 * rand() / RAND_MAX - 1.0; }
+
+static double energy_of(rl_rod *rod, double t) {
+  size_t n = rl_rod_n(rod);
+  double *gm = malloc(6 * n * sizeof *gm);
+  rl_energy e;
+  rl_rod_forces(rod, t, gm, gm + 3 * n, &e);
+  free(gm);
+  return e.total;
+}
+
+/* A bent, twisted, stretched rod: the helix of Eq. 4.10 with noise. */
+static rl_rod *messy_rod(size_t n) {
+  rl_rod *rod = rl_rod_new_helix(n, 0.1, 0.5, 2.5);
+  double *x = rl_rod_positions_mut(rod), *d = rl_rod_frames_mut(rod);
+  for (size_t k = 0; k < n; k++) {
+    for (int c = 0; c < 3; c++) x[3 * k + c] += 0.01 * rnd();
+    double w[3] = {rnd(), rnd(), rnd()};
+    rl_frame_rotate(d + 9 * k, w, 0.05);
+  }
+  rl_moduli mod = {{3.5e-3, 4.5e-3, 2.5e-3}, {0.8, 0.6, 1.1}};
+  rl_rod_set_moduli(rod, &mod);
+  double om[3] = {1, 0.3, PI / 2};
+  rl_rod_set_omega_const(rod, om);
+  double anchor[3] = {0.05, -0.02, 0.01};
+  rl_rod_add_tether(rod, 0, 5.0, anchor);
+  return rod;
+}
+
+/*
+** dE/de along (dX, dtheta) against -sum(g.dX + m.dtheta). g is the exact
+** position gradient of the discrete energy; m, the thesis' discrete torque,
+** is its frame gradient only to O(kappa ds), so the frame trials compare
+** against the scale of the work, sum |g.dX| + |m.dtheta|.
+*/
+static void test_gradient(void) {
+  size_t n = 40;
+  rl_rod *rod = messy_rod(n);
+  double *g = malloc(6 * n * sizeof *g), *m = g + 3 * n;
+  double *dX = malloc(6 * n * sizeof *dX), *dth = dX + 3 * n;
+  double *x0 = malloc(12 * n * sizeof *x0), *d0 = x0 + 3 * n;
+  rl_energy e;
+  rl_rod_forces(rod, 0, g, m, &e);
+  memcpy(x0, rl_rod_positions(rod), 3 * n * sizeof *x0);
+  memcpy(d0, rl_rod_frames(rod), 9 * n * sizeof *d0);
+  for (int trial = 0; trial < 6; trial++) {
+    double pred = 0, scale = 0, ph[6];
+    for (int c = 0; c < 6; c++) ph[c] = 2 * PI * rnd();
+    for (size_t i = 0; i < 3 * n; i++) {
+      /* trials 0-2 random, 3-5 smooth; positions only, frames only, both */
+      double k = (double)(i / 3);
+      int c = (int)(i % 3);
+      double a = trial < 3 ? rnd() : sin(0.3 * k + ph[c]);
+      double b = trial < 3 ? rnd() : cos(0.2 * k + ph[3 + c]);
+      dX[i] = (trial % 3 == 1) ? 0 : a;
+      dth[i] = (trial % 3 == 0) ? 0 : b;
+      pred -= g[i] * dX[i] + m[i] * dth[i];
+      scale += fabs(g[i] * dX[i]) + fabs(m[i] * dth[i]);
+    }
+    double h = 1e-6, ep[2];
+    for (int s = 0; s < 2; s++) {
+      double sg = s ? -h : h;
+      double *x = rl_rod_positions_mut(rod), *d = rl_rod_frames_mut(rod);
+      memcpy(x, x0, 3 * n * sizeof *x);
+      memcpy(d, d0, 9 * n * sizeof *d);
+      for (size_t k = 0; k < n; k++) {
+        for (int c = 0; c < 3; c++) x[3 * k + c] += sg * dX[3 * k + c];
+        rl_frame_rotate(d + 9 * k, dth + 3 * k, sg);
+      }
+      ep[s] = energy_of(rod, 0);
+    }
+    double fd = (ep[0] - ep[1]) / (2 * h);
+    if (trial % 3 == 0)
+      CHECK(fabs(fd - pred) < 1e-7 * fabs(pred), "trial %d: dE = %.12g, -g.dX = %.12g", trial,
+            fd, pred);
+    else
+      CHECK(fabs(fd - pred) < 0.01 * scale,
+            "trial %d: dE = %.10g, -(g.dX + m.dth) = %.10g, scale %.10g", trial, fd, pred, scale);
+  }
+  free(g);
+  free(dX);
+  free(x0);
+  rl_rod_free(rod);
+}
+
+static void rotmat(const double ax[3], double ang, double R[3][3]) {
+  double nrm = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+  double n[3] = {ax[0] / nrm, ax[1] / nrm, ax[2] / nrm}, c = cos(ang), s = sin(ang);
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) R[i][j] = (i == j) * c + (1 - c) * n[i] * n[j];
+  R[0][1] -= s * n[2], R[0][2] += s * n[1], R[1][0] += s * n[2];
+  R[1][2] -= s * n[0], R[2][0] -= s * n[1], R[2][1] += s * n[0];
+}
+
+static void apply(double R[3][3], const double *v, double *out) {
+  for (int i = 0; i < 3; i++) out[i] = R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2];
+}
+
+/* X -> R X + c, D -> R D: energy unchanged, g and m turned by R (no tether:
+   its anchor is fixed in space). */
+static void test_rigid_motion(void) {
+  size_t n = 30;
+  rl_rod *a = rl_rod_new_helix(n, 0.1, 0.5, 2.5);
+  double om[3] = {1.2, -0.4, 0.9};
+  rl_rod_set_omega_const(a, om);
+  double *xa = rl_rod_positions_mut(a);
+  for (size_t i = 0; i < 3 * n; i++) xa[i] += 0.01 * rnd();
+  double R[3][3], ax[3] = {0.3, -1, 0.5}, shift[3] = {2, -3, 7};
+  rotmat(ax, 1.1, R);
+  double *xb = malloc(3 * n * sizeof *xb), *db = malloc(9 * n * sizeof *db);
+  for (size_t k = 0; k < n; k++) {
+    apply(R, xa + 3 * k, xb + 3 * k);
+    for (int c = 0; c < 3; c++) xb[3 * k + c] += shift[c];
+    for (int i = 0; i < 3; i++) apply(R, rl_rod_frames(a) + 9 * k + 3 * i, db + 9 * k + 3 * i);
+  }
+  rl_rod *b = rl_rod_new_points(n, 0.1, xb, db);
+  CHECK(b != NULL, "rotated rod accepted");
+  rl_rod_set_omega_const(b, om);
+  double *ga = malloc(12 * n * sizeof *ga), *ma = ga + 3 * n, *gb = ma + 3 * n, *mb = gb + 3 * n;
+  rl_energy ea, eb;
+  rl_rod_forces(a, 0, ga, ma, &ea);
+  rl_rod_forces(b, 0, gb, mb, &eb);
+  CHECK_CLOSE(eb.total / ea.total, 1.0, 1e-12);
+  CHECK_CLOSE(eb.bend / ea.bend, 1.0, 1e-12);
+  CHECK_CLOSE(eb.twist / ea.twist, 1.0, 1e-12);
+  double gmax = 0, mmax = 0, gerr = 0, merr = 0;
+  for (size_t k = 0; k < n; k++) {
+    double rg[3], rm[3];
+    apply(R, ga + 3 * k, rg);
+    apply(R, ma + 3 * k, rm);
+    for (int c = 0; c < 3; c++) {
+      gmax = fmax(gmax, fabs(rg[c]));
+      mmax = fmax(mmax, fabs(rm[c]));
+      gerr = fmax(gerr, fabs(rg[c] - gb[3 * k + c]));
+      merr = fmax(merr, fabs(rm[c] - mb[3 * k + c]));
+    }
+  }
+  CHECK(gerr <= 1e-11 * gmax, "g turns with the rod: err %g of %g", gerr, gmax);
+  CHECK(merr <= 1e-11 * mmax, "m turns with the rod: err %g of %g", merr, mmax);
+  /* a free rod exerts no net force on the fluid */
+  double net[3] = {0, 0, 0};
+  for (size_t k = 0; k < n; k++)
+    for (int c = 0; c < 3; c++) net[c] += ga[3 * k + c];
+  CHECK(fabs(net[0]) + fabs(net[1]) + fabs(net[2]) < 1e-12 * gmax, "net force %g", net[0]);
+  free(xb), free(db), free(ga);
+  rl_rod_free(a), rl_rod_free(b);
+}
+
+/* Max |x - y| over n triples. */
+static double maxdiff(const double *x, const double *y, size_t n) {
+  double d = 0;
+  for (size_t i = 0; i < n; i++) d = fmax(d, fabs(x[i] - y[i]));
+  return d;
+}
+
+/* Step the rod and return how far its nodes moved. */
+static double moved(rl_rod *rod, long steps) {
+  size_t n = rl_rod_n(rod);
+  double *x0 = malloc(3 * n * sizeof *x0);
+  memcpy(x0, rl_rod_positions(rod), 3 * n * sizeof *x0);
+  rl_sim_params p = {8.9e-8, 0.5, 1e-7};
+  rl_sim *sim = rl_sim_new(&p, &rod, 1);
+  int rc = rl_sim_step(sim, steps);
+  CHECK(rc == RL_OK, "stepping: %s", rl_sim_error(sim));
+  double d = maxdiff(x0, rl_rod_positions(rod), 3 * n);
+  rl_sim_free(sim);
+  free(x0);
+  return d;
+}
+
+static void test_stress_free_straight(void) {
+  rl_rod *rod = rl_rod_new_straight(50, 0.1, 0);
+  rl_energy e;
+  double g[150], m[150];
+  rl_rod_forces(rod, 0, g, m, &e);
+  CHECK(e.total < 1e-28, "straight rod energy %g", e.total);
+  double d = moved(rod, 200);
+  CHECK(d < 1e-12, "straight rod with Omega = 0 moved %g um in 200 steps", d);
+  rl_rod_free(rod);
+}
+
+/* Each frame turned from the last about the body axis Omega/|Omega| by theta,
+   2 sin(theta/2) = |Omega| ds; each node at X_k + ds D3_{k+1/2}. */
+static rl_rod *discrete_helix(size_t n, double ds, const double om[3]) {
+  double *x = calloc(3 * n, sizeof *x), *d = calloc(9 * n, sizeof *d);
+  double on = sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2]);
+  double th = 2 * asin(on * ds / 2);
+  double d0[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  memcpy(d, d0, sizeof d0);
+  for (size_t k = 0; k + 1 < n; k++) {
+    const double *dk = d + 9 * k;
+    double axis[3];
+    for (int c = 0; c < 3; c++) axis[c] = om[0] * dk[c] + om[1] * dk[3 + c] + om[2] * dk[6 + c];
+    double half[9];
+    memcpy(half, dk, sizeof half);
+    rl_frame_rotate(half, axis, th / 2 / on);
+    memcpy(d + 9 * (k + 1), dk, 9 * sizeof *d);
+    rl_frame_rotate(d + 9 * (k + 1), axis, th / on);
+    for (int c = 0; c < 3; c++) x[3 * (k + 1) + c] = x[3 * k + c] + ds * half[6 + c];
+  }
+  rl_rod *rod = rl_rod_new_points(n, ds, x, d);
+  rl_rod_set_omega_const(rod, om);
+  free(x), free(d);
+  return rod;
+}
+
+static void test_stress_free_helix(void) {
+  double om[3] = {1, 0, PI / 2};
+  rl_rod *rod = discrete_helix(100, 0.1, om);
+  CHECK(rod != NULL, "discrete helix built");
+  rl_energy e;
+  double g[300], m[300];
+  rl_rod_forces(rod, 0, g, m, &e);
+  CHECK(e.total < 1e-26, "discrete helix energy %g", e.total);
+  double d = moved(rod, 200);
+  CHECK(d < 1e-11, "discrete helix of Omega moved %g um in 200 steps", d);
+  rl_rod_free(rod);
+  /* and a sanity check that the test can see motion: wrong Omega moves it */
+  double om2[3] = {1.1, 0, PI / 2};
+  rod = discrete_helix(100, 0.1, om);
+  rl_rod_set_omega_const(rod, om2);
+  d = moved(rod, 200);
+  CHECK(d > 1e-6, "a helix off its Omega moves (%g um)", d);
+  rl_rod_free(rod);
+}
+
+static double frame_error(const rl_rod *rod) {
+  double err = 0;
+  const double *d = rl_rod_frames(rod);
+  for (size_t k = 0; k < rl_rod_n(rod); k++) {
+    const double *f = d + 9 * k;
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) {
+        double p = f[3 * i] * f[3 * j] + f[3 * i + 1] * f[3 * j + 1] + f[3 * i + 2] * f[3 * j + 2];
+        err = fmax(err, fabs(p - (i == j)));
+      }
+    double c[3] = {f[1] * f[5] - f[2] * f[4], f[2] * f[3] - f[0] * f[5], f[0] * f[4] - f[1] * f[3]};
+    err = fmax(err, maxdiff(c, f + 6, 3));
+  }
+  return err;
+}
+
+static void test_frames_stay_orthonormal(void) {
+  rl_rod *rod = rl_rod_new_straight(60, 0.1, 0);
+  double om[3] = {1, 0, PI / 2};
+  rl_rod_set_omega_const(rod, om);
+  moved(rod, 2000);
+  double err = frame_error(rod);
+  CHECK(err < 1e-12, "frames orthonormal after 2000 steps: error %g", err);
+  rl_rod_free(rod);
+}
+
+static void test_initial_shapes(void) {
+  /* Eq. 4.1 with the perturbation xi */
+  double xi = 1e-3;
+  rl_rod *s = rl_rod_new_straight(5, 0.1, xi);
+  CHECK_CLOSE(rl_rod_positions(s)[3 * 4 + 2], (1 + xi) * 0.4, 1e-15);
+  CHECK_CLOSE(rl_rod_frames(s)[9 * 2 + 5], -sin(xi), 1e-15); /* D2 z */
+  CHECK_CLOSE(rl_rod_frames(s)[9 * 2 + 7], sin(xi), 1e-15);  /* D3 y */
+  CHECK(frame_error(s) < 1e-15, "perturbed frames orthonormal");
+  rl_rod_free(s);
+  /* Eq. 4.10: node 1 at the origin, every node on the cylinder of radius r
+     about the axis (0, r, z), z = h k ds / S; D3 along the forward chord */
+  double r = 0.5, h = 2.5, S = sqrt(4 * PI * PI * r * r + h * h);
+  size_t n = 150;
+  rl_rod *hx = rl_rod_new_helix(n, 0.1, r, h);
+  const double *x = rl_rod_positions(hx), *d = rl_rod_frames(hx);
+  CHECK(fabs(x[0]) + fabs(x[1]) + fabs(x[2]) == 0, "helix starts at the origin");
+  double worst = 0, worst_t = 0;
+  for (size_t k = 0; k < n; k++) {
+    const double *p = x + 3 * k;
+    worst = fmax(worst, fabs(hypot(p[0], p[1] - r) - r));
+    worst = fmax(worst, fabs(p[2] - h * 0.1 * (double)k / S));
+    if (k + 1 < n) {
+      double t[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
+      double tn = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+      for (int c = 0; c < 3; c++) worst_t = fmax(worst_t, fabs(t[c] / tn - d[9 * k + 6 + c]));
+    }
+  }
+  CHECK(worst < 1e-14, "helix nodes on the cylinder: %g", worst);
+  CHECK(worst_t < 1e-14, "D3 along the forward chord: %g", worst_t);
+  CHECK(frame_error(hx) < 1e-14, "helix frames orthonormal: %g", frame_error(hx));
+  /* the thesis' L = 14.8907: the polygon's length */
+  double L = 0;
+  for (size_t k = 0; k + 1 < n; k++) {
+    const double *p = x + 3 * k;
+    L += sqrt((p[3] - p[0]) * (p[3] - p[0]) + (p[4] - p[1]) * (p[4] - p[1]) +
+              (p[5] - p[2]) * (p[5] - p[2]));
+  }
+  CHECK(fabs(L - 14.8907) < 5e-5, "helix length %.6f vs the thesis' 14.8907", L);
+  rl_rod_free(hx);
+}
+
+static void test_bad_input(void) {
+  CHECK(rl_rod_new_straight(1, 0.1, 0) == NULL, "n = 1 refused");
+  CHECK(rl_rod_new_straight(10, 0, 0) == NULL, "ds = 0 refused");
+  CHECK(rl_rod_new_straight(10, -1, 0) == NULL, "ds < 0 refused");
+  CHECK(rl_rod_new_helix(10, 0.1, 0, 1) == NULL, "radius 0 refused");
+  double x[6] = {0, 0, 0, 0, 0, 0.1}, d[18] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 0, -1};
+  CHECK(rl_rod_new_points(2, 0.1, x, d) == NULL, "left-handed frame refused");
+  rl_rod *rod = rl_rod_new_straight(10, 0.1, 0);
+  double a[3] = {0, 0, 0};
+  CHECK(rl_rod_add_tether(rod, 10, 1, a) == RL_EINVAL, "tether node out of range refused");
+  rl_moduli bad = {{-1, 1, 1}, {1, 1, 1}};
+  CHECK(rl_rod_set_moduli(rod, &bad) == RL_EINVAL, "negative modulus refused");
+  rl_rod_free(rod);
+}
+
+int main(void) {
+  srand(4242);
+  test_gradient();
+  test_rigid_motion();
+  test_stress_free_straight();
+  test_stress_free_helix();
+  test_frames_stay_orthonormal();
+  test_initial_shapes();
+  test_bad_input();
+  return check_report("test_rod");
+}
