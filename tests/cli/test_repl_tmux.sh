@@ -1,0 +1,117 @@
+#!/bin/bash
+# The interactive REPL on a terminal, driven by tmux (send-keys and
+# capture-pane): prompts, continuation, errors, Ctrl-C at the prompt and
+# during a command (a Lua loop and a long sim:step), history, Ctrl-D.
+# Skips when tmux is not installed. $1 is the rodlab binary, $2 the source
+# directory.
+set -u
+rodlab=$(realpath "$1")
+if ! command -v tmux >/dev/null; then
+  echo "skipped: tmux not found (Debian package tmux)"
+  echo "0 passed, 0 failed"
+  exit 0
+fi
+tmp=$(mktemp -d)
+tm() { tmux -S "$tmp/socket" "$@"; }
+trap 'tm kill-server 2>/dev/null; rm -rf "$tmp"' EXIT
+passed=0 failed=0
+
+screen() { tm capture-pane -p -J -S -500 -t repl 2>/dev/null; }
+
+check() {
+  local name=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+    echo "ok: $name"
+  else
+    failed=$((failed + 1))
+    echo "FAILED: $name"
+    echo "  screen:"
+    screen | tail -n 25 | sed 's/^/    /'
+  fi
+}
+
+# shows TEXT: waits (at most 30 s) until the terminal shows TEXT.
+shows() {
+  local i
+  for i in $(seq 300); do
+    screen | grep -qF -- "$1" && return 0
+    sleep 0.1
+  done
+  return 1
+}
+# showsline TEXT: a whole line of the terminal is TEXT (trailing blanks aside).
+showsline() {
+  local i
+  for i in $(seq 300); do
+    screen | sed 's/ *$//' | grep -qxF -- "$1" && return 0
+    sleep 0.1
+  done
+  return 1
+}
+keys() { tm send-keys -t repl "$@"; }
+line() { tm send-keys -t repl -l "$1" && tm send-keys -t repl Enter; }
+
+mkdir "$tmp/home"
+tm new-session -d -s repl -x 150 -y 40 \
+  "cd '$tmp' && HOME='$tmp/home' '$rodlab'; echo \"exit status \$?\" >'$tmp/exit'"
+
+check "banner names rodlab and Lua" shows "Ctrl-D exits"
+check "prompt 'rodlab> '" shows "rodlab> "
+
+line "6 * 7"
+check "an expression prints its value" showsline "42"
+
+line "for i = 1, 2 do"
+check "an incomplete statement gets the prompt 'rodlab>> '" shows "rodlab>> "
+line "print('loop ' .. i) end"
+check "the continued statement runs" eval 'showsline "loop 1" && showsline "loop 2"'
+
+line "error('deliberate')"
+check "an error prints its message" showsline "stdin:1: deliberate"
+check "an error prints a traceback" shows "stack traceback:"
+line "print('still ' .. 'here')"
+check "the session goes on after an error" showsline "still here"
+
+keys "half a line"
+sleep 0.3
+keys C-c
+line "print('fresh ' .. 'prompt')"
+check "Ctrl-C at the prompt abandons the line and gives a fresh prompt" showsline "fresh prompt"
+
+line "if true then"
+shows "rodlab>> " >/dev/null
+keys C-c
+line "print('after ' .. 'cancel')"
+check "Ctrl-C at the continuation prompt drops the statement" showsline "after cancel"
+
+line "while true do end"
+sleep 0.5
+keys C-c
+check "Ctrl-C interrupts a Lua loop" shows "interrupted!"
+line "print('alive ' .. 'after loop')"
+check "the session goes on after the interrupt" showsline "alive after loop"
+
+line "r = rodlab.rod{ n = 100, ds = 0.1 }; s = rodlab.sim{ rods = { r }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }"
+line "s:step(1000000000)"
+sleep 1
+keys C-c
+check "Ctrl-C interrupts a long sim:step" shows "sim:step: interrupted"
+line "print('steps ' .. tostring(s.steps > 0 and s.steps < 1000000000))"
+check "the sim stopped part way and the session goes on" showsline "steps true"
+
+line "print('history ' .. 'one')"
+showsline "history one" >/dev/null
+keys Up
+sleep 0.3
+keys Enter
+check "Up recalls the previous line" eval '[ "$(screen | sed "s/ *$//" | grep -cxF "history one")" -eq 2 ]'
+
+keys C-d
+for i in $(seq 300); do [ -e "$tmp/exit" ] && break; sleep 0.1; done
+check "Ctrl-D ends the REPL with exit status 0" grep -qx "exit status 0" "$tmp/exit"
+check "the history file keeps the lines" grep -qxF "print('history ' .. 'one')" "$tmp/home/.rodlab_history"
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
