@@ -27,7 +27,7 @@ local function gnuplot(out, blocks, commands)
     for _, line in ipairs(b.lines) do f:write(line, "\n") end
     f:write("EOD\n")
   end
-  f:write("set terminal ", terminal(out), "\n")
+  f:write("set encoding utf8\nset terminal ", terminal(out), "\n")
   f:write(string.format("set output '%s'\n", out:gsub("'", "''")))
   f:write(commands, "\nunset output\n")
   f:close()
@@ -39,7 +39,8 @@ end
 
 local function title_of(f)
   local a = f:attrs("/")
-  return tostring(a.scenario_path or f:path()):gsub("_", "\\_")
+  local name = tostring(a.scenario_path or f:path()):match("([^/]*)$")
+  return (name:gsub("_", "\\_"))
 end
 
 -- Record index nearest to time s.
@@ -74,7 +75,13 @@ function plot.energy(file, out, opts)
   end
   local cmd = { "set xlabel 'time t (s)'", "set ylabel 'energy (fJ)'",
                 "set title '" .. title_of(f) .. "'", "set key outside right", "set grid" }
-  if not opts.linear then cmd[#cmd + 1] = "set logscale y" end
+  if not opts.linear then
+    -- log scale down to 1e-6 of the largest value: start-up zeros stay off the plot
+    local top = 0
+    for r = 1, #t do top = math.max(top, series.total[r]) end
+    cmd[#cmd + 1] = "set logscale y"
+    if top > 0 then cmd[#cmd + 1] = string.format("set yrange [%.6g:%.6g]", top * 1e-6, top * 2) end
+  end
   local parts = {}
   for i, n in ipairs(names) do
     local pos = false
@@ -108,11 +115,11 @@ function plot.nodes(file, out, opts)
     parts[i] = string.format("$X using 1:%d with lines lw 2 title 'node %d'", i + 1, k)
   end
   return gnuplot(out, { { name = "X", lines = lines } }, table.concat({
-    "set xlabel 'time t (s)'", "set ylabel '" .. axis .. " (um)'", "set grid",
+    "set xlabel 'time t (s)'", "set ylabel '" .. axis .. " (µm)'", "set grid",
     "set title '" .. title_of(f) .. "'", "plot " .. table.concat(parts, ", ") }, "\n"))
 end
 
--- Waveform: x (um) vs z (um) of the whole rod at opts.times (s).
+-- Waveform: x (µm) vs z (µm) of the whole rod at opts.times (s).
 function plot.waveform(file, out, opts)
   opts = opts or {}
   local f = open(file)
@@ -125,11 +132,11 @@ function plot.waveform(file, out, opts)
     parts[i] = string.format("$W%d with lines lw 2 title 't = %.4g s'", i, t[r])
   end
   return gnuplot(out, blocks, table.concat({
-    "set xlabel 'z (um)'", "set ylabel 'x (um)'", "set grid", "set size ratio -1",
+    "set xlabel 'z (µm)'", "set ylabel 'x (µm)'", "set grid", "set size ratio -1",
     "set title '" .. title_of(f) .. "'", "plot " .. table.concat(parts, ", ") }, "\n"))
 end
 
--- Curvature (1/um) vs arc length (um) at opts.times (default: last record).
+-- Curvature (1/µm) vs arc length (µm) at opts.times (default: last record).
 function plot.curvature(file, out, opts)
   opts = opts or {}
   local f = open(file)
@@ -144,7 +151,7 @@ function plot.curvature(file, out, opts)
     parts[i] = string.format("$K%d with lines lw 2 title 't = %.4g s'", i, t[r])
   end
   return gnuplot(out, blocks, table.concat({
-    "set xlabel 'arc length s (um)'", "set ylabel 'curvature (1/um)'", "set grid",
+    "set xlabel 'arc length s (µm)'", "set ylabel 'curvature (1/µm)'", "set grid",
     "set title '" .. title_of(f) .. "'", "plot " .. table.concat(parts, ", ") }, "\n"))
 end
 
@@ -157,12 +164,20 @@ function plot.shape(file, out, opts)
   local t, P, V = f:read("/time"), f:read("/rod1/positions"), f:read("/rod1/velocities")
   local r = opts.time and record_at(t, opts.time) or #t
   local pos, vel = P[r], V[r]
-  local vmax, ext = 0, 0
+  local vmax, lo, hi = 0, { math.huge, math.huge, math.huge }, { -math.huge, -math.huge, -math.huge }
   for k = 1, #pos do
     vmax = math.max(vmax, math.sqrt(vel[k][1] ^ 2 + vel[k][2] ^ 2 + vel[k][3] ^ 2))
-    for c = 1, 3 do ext = math.max(ext, math.abs(pos[k][c] - pos[1][c])) end
+    for c = 1, 3 do lo[c], hi[c] = math.min(lo[c], pos[k][c]), math.max(hi[c], pos[k][c]) end
   end
-  local scale = opts.scale or (vmax > 0 and 0.1 * ext / vmax or 0)
+  local ext = math.max(hi[1] - lo[1], hi[2] - lo[2], hi[3] - lo[3])
+  local scale = opts.scale or (vmax > 0 and 0.08 * ext / vmax or 0)
+  -- a cube around the rod, so the axes have equal scales
+  local half = 0.6 * ext
+  local range = {}
+  for c, name in ipairs { "x", "y", "z" } do
+    local mid = 0.5 * (lo[c] + hi[c])
+    range[c] = string.format("set %srange [%.6g:%.6g]", name, mid - half, mid + half)
+  end
   local lines, arrows = {}, {}
   local stride = opts.stride or math.max(1, #pos // 25)
   for k = 1, #pos do
@@ -173,9 +188,9 @@ function plot.shape(file, out, opts)
     end
   end
   return gnuplot(out, { { name = "S", lines = lines }, { name = "A", lines = arrows } }, table.concat({
-    "set xlabel 'x (um)'", "set ylabel 'y (um)'", "set zlabel 'z (um)' rotate", "set view equal xyz",
-    "set ticslevel 0",
-    string.format("set title '%s, t = %.4g s (arrows: velocity x %.3g s, max %.3g um/s)'",
+    "set xlabel 'x (µm)'", "set ylabel 'y (µm)'", "set zlabel 'z (µm)' rotate",
+    "set view 70, 30", "set ticslevel 0", range[1], range[2], range[3],
+    string.format("set title '%s, t = %.4g s (arrows: velocity x %.3g s, max %.3g µm/s)'",
       title_of(f), t[r], scale, vmax),
     "splot $S with lines lw 3 title 'rod', $A with vectors head filled lc rgb 'red' title 'velocity'" },
     "\n"))
