@@ -1,18 +1,19 @@
 /*
 ** The stepper's Stokes sums (model.md, "Regularized kernels"): each pair is
-** evaluated once for both nodes, on an SoA copy of the input, in fixed
-** blocks shared by a persistent thread pool.
+** evaluated once for both nodes, on an SoA copy of the input, by a
+** persistent thread pool.
 **
-** Determinism: the nodes are cut into blocks of B nodes, B a function of n
-** only. Tile (I,J), I < J, adds the pairs of blocks I and J to two private
-** partial sums, P[I][J] (block I's targets) and P[J][I] (block J's); the
-** diagonal tile (I,I) fills P[I][I] one-sidedly. Which thread runs a tile
-** does not matter, and the final sum over J of P[I][J] runs in J order, so
-** u and w are bit-identical for any thread count.
+** Determinism: the nodes are cut into row blocks of B nodes, B a function
+** of n only. Row task I takes each target i of block I against every
+** source j from i's own group of VL nodes on: within the group one-sidedly
+** (i's terms only), beyond it symmetrically, adding j's terms to the row's
+** own partial sum P[I][j]. The final sum over I of P[I][j] runs in I order,
+** and which thread runs a row does not matter, so u and w are bit-identical
+** for any thread count.
 */
 #include "kernel/stokes.h"
+#include "kernel/stokes_fast.h"
 
-#include <errno.h>
 #include <pthread.h>
 #include <sched.h>
 #include <stdalign.h>
@@ -64,88 +65,107 @@ static inline void cpu_relax(void) {}
 
 #define RL_8PI (8.0 * 3.14159265358979323846)
 #define ALIGN 64
-#define NBMAX 16            /* at most NBMAX blocks */
+#define NBMAX 16            /* at most NBMAX row blocks */
 #define SPIN_NS 200000      /* an idle worker spins this long, then sleeps */
 
 enum { X, Y, Z, GX, GY, GZ, MX, MY, MZ, NFIELD };  /* SoA fields */
 enum { UX, UY, UZ, WX, WY, WZ, NOUT };              /* partial sums */
 
-/* Padded node count and block size: functions of n only. */
+/* Padded node count and row block size: functions of n only. */
 static size_t padded(size_t n) { return (n + VL - 1) / VL * VL; }
 
 static size_t block_size(size_t n) {
   size_t b = (n + NBMAX - 1) / NBMAX;
-  b = (b + VL - 1) / VL * VL;
-  return b < 16 ? 16 : b;
+  return (b + VL - 1) / VL * VL;
+}
+
+/*
+** Counted from the loop bodies below (FMA = 2): r 3, r^2 5, kernels 20,
+** r Q/2 3; one side ((g.r) H2 and (m.r) D2/4 6 each, six components of four
+** FMAs 48) 60. A symmetric pair does both sides: 151; a one-sided one 91.
+*/
+double rl_stokes_flops(size_t n) {
+  double sym = 0;
+  const size_t npad = padded(n);
+  for (size_t i = 0; i < n; i++) sym += (double)(npad - (i / VL + 1) * VL);
+  return RL_STOKES_FLOPS_SYM * sym + RL_STOKES_FLOPS_ONE * (double)(n * VL);
 }
 
 struct rl_stokes {
   size_t nmax, cap;   /* cap: padded nmax */
-  size_t stride;      /* of a row of P: the block size at nmax, the largest */
   double *soa;        /* NFIELD arrays of cap */
-  double *part;       /* P[I][J]: NOUT rows of bmax, for NBMAX^2 tiles */
+  double *part;       /* P[I]: NOUT arrays of cap for each of NBMAX rows */
   int nthreads;
   pthread_t *workers; /* nthreads - 1 */
   pthread_mutex_t mtx;
   pthread_cond_t wake;
-  /* The job: set by rl_stokes_eval before gen is bumped. */
-  size_t n, npad, bs, nb, ntiles;
+  /* The job: set by rl_stokes_eval before it publishes work. */
+  size_t n, npad, bs, nb;
   double eps, mu;
   double *u, *w;
-  alignas(ALIGN) atomic_uint gen; /* bumped once per job */
+  /* work = gen << 16 | nb << 8 | next task; tasks 0..nb-1 are the rows,
+     nb..2nb-1 the reduction blocks. A thread claims a task by CAS, and only
+     for the job it woke for: a late one never touches a newer job. */
+  alignas(ALIGN) _Atomic unsigned long long work;
   atomic_int quit;
-  unsigned gen_start; /* gen when the workers were started */
   atomic_int sleeping;
-  alignas(ALIGN) atomic_size_t next_tile;
-  alignas(ALIGN) atomic_size_t tiles_done;
-  alignas(ALIGN) atomic_size_t next_block;
-  alignas(ALIGN) atomic_int workers_done;
+  alignas(ALIGN) atomic_size_t rows_done;
+  alignas(ALIGN) atomic_size_t blocks_done;
 };
 
-/* The radial kernels, prescaled: H1, H2, Q/2, D1/4, D2/4 (model.md). */
+/* The radial kernels, prescaled: H1, H2, D1/4, D2/4, and r Q/2 (model.md). */
 typedef struct kern {
-  vd h1, h2, qh, d1q, d2q;
+  vd h1, h2, d1q, d2q, qx, qy, qz;
 } kern;
 
-static inline kern kernels(vd r2, vd e2, double e2s) {
+static inline kern kernels(vd rx, vd ry, vd rz, vd r2, double e2s) {
   kern k;
-  vd R2 = vadd(r2, e2);
+  vd R2 = vadd(r2, vset(e2s));
   vd R = vsqrt(R2);
   vd R4 = vmul(R2, R2);
   vd c7 = vdiv(vset(1.0 / RL_8PI), vmul(vmul(R4, R2), R));  /* 1/(8 pi R^7) */
   vd c5 = vmul(c7, R2), c3 = vmul(c5, R2);
   k.h2 = c3;                                                 /* H2 */
   k.h1 = vmul(vadd(r2, vset(2.0 * e2s)), c3);                /* H1 */
-  k.qh = vmul(vadd(r2, vset(2.5 * e2s)), c5);                /* Q/2 */
+  vd qh = vmul(vadd(r2, vset(2.5 * e2s)), c5);               /* Q/2 */
   /* D1/4 = (10 e^4 - 7 e^2 r^2 - 2 r^4)/(4 8pi R^7) */
   k.d1q = vmul(vfma(vfnma(vset(0.5), r2, vset(-1.75 * e2s)), r2,
                     vset(2.5 * e2s * e2s)), c7);
   k.d2q = vmul(vfma(vset(1.5), r2, vset(5.25 * e2s)), c7);  /* D2/4 */
+  k.qx = vmul(rx, qh);
+  k.qy = vmul(ry, qh);
+  k.qz = vmul(rz, qh);
   return k;
 }
 
-/* Row c of partial sum P[I][J]. */
-static double *part_row(const rl_stokes *s, size_t I, size_t J, int c) {
-  return s->part + ((I * s->nb + J) * NOUT + (size_t)c) * s->stride;
-}
-
 /*
-** Tile I < J: every pair (i in I, j in J) once. With r = x_i - x_j the
-** source j gives i the terms of model.md; source i gives j the same terms
-** with r -> -r, which flips the sign of the odd ones (the cross products).
+** Add to a the terms a source (g, m) gives a target at r from it:
+**   u += g H1 + (g.r) r H2 + m x (r Q/2),  w += g x (r Q/2) + m D1/4 + (m.r) r D2/4.
+** FP, FN are vfma, vfnma; swapped, they flip the cross products: the same
+** pair seen from the other end, r -> -r.
 */
-static void tile_sym(const rl_stokes *s, size_t I, size_t J) {
-  const size_t cap = s->cap, bs = s->bs;
+#define ADD_TERMS(a, gx, gy, gz, mx, my, mz, FP, FN)                          \
+  do {                                                                        \
+    vd t_ = vmul(vfma(gz, rz, vfma(gy, ry, vmul(gx, rx))), k.h2);             \
+    vd p_ = vmul(vfma(mz, rz, vfma(my, ry, vmul(mx, rx))), k.d2q);            \
+    a[UX] = FN(mz, k.qy, FP(my, k.qz, vfma(rx, t_, vfma(gx, k.h1, a[UX]))));  \
+    a[UY] = FN(mx, k.qz, FP(mz, k.qx, vfma(ry, t_, vfma(gy, k.h1, a[UY]))));  \
+    a[UZ] = FN(my, k.qx, FP(mx, k.qy, vfma(rz, t_, vfma(gz, k.h1, a[UZ]))));  \
+    a[WX] = vfma(rx, p_, vfma(mx, k.d1q, FN(gz, k.qy, FP(gy, k.qz, a[WX])))); \
+    a[WY] = vfma(ry, p_, vfma(my, k.d1q, FN(gx, k.qz, FP(gz, k.qx, a[WY])))); \
+    a[WZ] = vfma(rz, p_, vfma(mz, k.d1q, FN(gy, k.qx, FP(gx, k.qy, a[WZ])))); \
+  } while (0)
+
+/* Row block I: targets i of the block against sources j from i's group on. */
+static void run_row(const rl_stokes *s, size_t I) {
+  const size_t cap = s->cap, npad = s->npad;
   const double *f = s->soa;
-  const size_t i0 = I * bs, i1 = i0 + bs;  /* I < J: block I is full */
-  const size_t j0 = J * bs, j1 = j0 + bs < s->npad ? j0 + bs : s->npad;
+  const size_t i0 = I * s->bs, i1 = i0 + s->bs < s->n ? i0 + s->bs : s->n;
   const double e2s = s->eps * s->eps;
-  const vd e2 = vset(e2s);
-  double *pi[NOUT], *pj[NOUT];
+  double *p[NOUT];
   for (int c = 0; c < NOUT; c++) {
-    pi[c] = part_row(s, I, J, c);
-    pj[c] = part_row(s, J, I, c);
-    memset(pj[c], 0, (j1 - j0) * sizeof(double));
+    p[c] = s->part + (I * NOUT + (size_t)c) * cap;
+    memset(p[c] + i0, 0, (npad - i0) * sizeof(double));
   }
   for (size_t i = i0; i < i1; i++) {
     const vd xi = vset(f[X * cap + i]), yi = vset(f[Y * cap + i]),
@@ -154,152 +174,74 @@ static void tile_sym(const rl_stokes *s, size_t I, size_t J) {
              giz = vset(f[GZ * cap + i]);
     const vd mix = vset(f[MX * cap + i]), miy = vset(f[MY * cap + i]),
              miz = vset(f[MZ * cap + i]);
-    vd aux = vset(0), auy = aux, auz = aux, awx = aux, awy = aux, awz = aux;
-    for (size_t j = j0; j < j1; j += VL) {
-      const size_t l = j - j0;
+    const size_t own = i / VL * VL; /* i's group */
+    vd a[NOUT];
+    for (int c = 0; c < NOUT; c++) a[c] = vset(0);
+    for (size_t j = own; j < npad; j += VL) {
       vd rx = vsub(xi, vload(f + X * cap + j));
       vd ry = vsub(yi, vload(f + Y * cap + j));
       vd rz = vsub(zi, vload(f + Z * cap + j));
       vd r2 = vfma(rz, rz, vfma(ry, ry, vmul(rx, rx)));
-      kern k = kernels(r2, e2, e2s);
+      kern k = kernels(rx, ry, rz, r2, e2s);
       vd gjx = vload(f + GX * cap + j), gjy = vload(f + GY * cap + j),
          gjz = vload(f + GZ * cap + j);
       vd mjx = vload(f + MX * cap + j), mjy = vload(f + MY * cap + j),
          mjz = vload(f + MZ * cap + j);
-      /* Source j at target i. */
-      vd t = vmul(vfma(gjz, rz, vfma(gjy, ry, vmul(gjx, rx))), k.h2);  /* (g.r) H2 */
-      vd p = vmul(vfma(mjz, rz, vfma(mjy, ry, vmul(mjx, rx))), k.d2q); /* (m.r) D2/4 */
-      vd cx = vfms(mjy, rz, vmul(mjz, ry));                            /* m x r */
-      vd cy = vfms(mjz, rx, vmul(mjx, rz));
-      vd cz = vfms(mjx, ry, vmul(mjy, rx));
-      aux = vfma(cx, k.qh, vfma(rx, t, vfma(gjx, k.h1, aux)));
-      auy = vfma(cy, k.qh, vfma(ry, t, vfma(gjy, k.h1, auy)));
-      auz = vfma(cz, k.qh, vfma(rz, t, vfma(gjz, k.h1, auz)));
-      cx = vfms(gjy, rz, vmul(gjz, ry));                               /* g x r */
-      cy = vfms(gjz, rx, vmul(gjx, rz));
-      cz = vfms(gjx, ry, vmul(gjy, rx));
-      awx = vfma(rx, p, vfma(mjx, k.d1q, vfma(cx, k.qh, awx)));
-      awy = vfma(ry, p, vfma(mjy, k.d1q, vfma(cy, k.qh, awy)));
-      awz = vfma(rz, p, vfma(mjz, k.d1q, vfma(cz, k.qh, awz)));
-      /* Source i at target j: r -> -r. */
-      t = vmul(vfma(giz, rz, vfma(giy, ry, vmul(gix, rx))), k.h2);
-      p = vmul(vfma(miz, rz, vfma(miy, ry, vmul(mix, rx))), k.d2q);
-      cx = vfms(miy, rz, vmul(miz, ry));
-      cy = vfms(miz, rx, vmul(mix, rz));
-      cz = vfms(mix, ry, vmul(miy, rx));
-      vstore(pj[UX] + l, vfnma(cx, k.qh, vfma(rx, t, vfma(gix, k.h1, vload(pj[UX] + l)))));
-      vstore(pj[UY] + l, vfnma(cy, k.qh, vfma(ry, t, vfma(giy, k.h1, vload(pj[UY] + l)))));
-      vstore(pj[UZ] + l, vfnma(cz, k.qh, vfma(rz, t, vfma(giz, k.h1, vload(pj[UZ] + l)))));
-      cx = vfms(giy, rz, vmul(giz, ry));
-      cy = vfms(giz, rx, vmul(gix, rz));
-      cz = vfms(gix, ry, vmul(giy, rx));
-      vstore(pj[WX] + l, vfma(rx, p, vfma(mix, k.d1q, vfnma(cx, k.qh, vload(pj[WX] + l)))));
-      vstore(pj[WY] + l, vfma(ry, p, vfma(miy, k.d1q, vfnma(cy, k.qh, vload(pj[WY] + l)))));
-      vstore(pj[WZ] + l, vfma(rz, p, vfma(miz, k.d1q, vfnma(cz, k.qh, vload(pj[WZ] + l)))));
+      ADD_TERMS(a, gjx, gjy, gjz, mjx, mjy, mjz, vfma, vfnma);
+      if (j == own) continue; /* i's own group: one-sided, each end in its turn */
+      vd b[NOUT];
+      for (int c = 0; c < NOUT; c++) b[c] = vload(p[c] + j);
+      ADD_TERMS(b, gix, giy, giz, mix, miy, miz, vfnma, vfma);
+      for (int c = 0; c < NOUT; c++) vstore(p[c] + j, b[c]);
     }
-    const size_t l = i - i0;
-    pi[UX][l] = vsum(aux);
-    pi[UY][l] = vsum(auy);
-    pi[UZ][l] = vsum(auz);
-    pi[WX][l] = vsum(awx);
-    pi[WY][l] = vsum(awy);
-    pi[WZ][l] = vsum(awz);
+    for (int c = 0; c < NOUT; c++) p[c][i] += vsum(a[c]);
   }
 }
 
-/* Tile (I,I): every ordered pair of block I, self term included. */
-static void tile_diag(const rl_stokes *s, size_t I) {
-  const size_t cap = s->cap, bs = s->bs;
-  const double *f = s->soa;
-  const size_t i0 = I * bs, i1 = i0 + bs < s->n ? i0 + bs : s->n;
-  const size_t j1 = i0 + bs < s->npad ? i0 + bs : s->npad;
-  const double e2s = s->eps * s->eps;
-  const vd e2 = vset(e2s);
-  double *pi[NOUT];
-  for (int c = 0; c < NOUT; c++) pi[c] = part_row(s, I, I, c);
-  for (size_t i = i0; i < i1; i++) {
-    const vd xi = vset(f[X * cap + i]), yi = vset(f[Y * cap + i]),
-             zi = vset(f[Z * cap + i]);
-    vd aux = vset(0), auy = aux, auz = aux, awx = aux, awy = aux, awz = aux;
-    for (size_t j = i0; j < j1; j += VL) {
-      vd rx = vsub(xi, vload(f + X * cap + j));
-      vd ry = vsub(yi, vload(f + Y * cap + j));
-      vd rz = vsub(zi, vload(f + Z * cap + j));
-      vd r2 = vfma(rz, rz, vfma(ry, ry, vmul(rx, rx)));
-      kern k = kernels(r2, e2, e2s);
-      vd gjx = vload(f + GX * cap + j), gjy = vload(f + GY * cap + j),
-         gjz = vload(f + GZ * cap + j);
-      vd mjx = vload(f + MX * cap + j), mjy = vload(f + MY * cap + j),
-         mjz = vload(f + MZ * cap + j);
-      vd t = vmul(vfma(gjz, rz, vfma(gjy, ry, vmul(gjx, rx))), k.h2);
-      vd p = vmul(vfma(mjz, rz, vfma(mjy, ry, vmul(mjx, rx))), k.d2q);
-      vd cx = vfms(mjy, rz, vmul(mjz, ry));
-      vd cy = vfms(mjz, rx, vmul(mjx, rz));
-      vd cz = vfms(mjx, ry, vmul(mjy, rx));
-      aux = vfma(cx, k.qh, vfma(rx, t, vfma(gjx, k.h1, aux)));
-      auy = vfma(cy, k.qh, vfma(ry, t, vfma(gjy, k.h1, auy)));
-      auz = vfma(cz, k.qh, vfma(rz, t, vfma(gjz, k.h1, auz)));
-      cx = vfms(gjy, rz, vmul(gjz, ry));
-      cy = vfms(gjz, rx, vmul(gjx, rz));
-      cz = vfms(gjx, ry, vmul(gjy, rx));
-      awx = vfma(rx, p, vfma(mjx, k.d1q, vfma(cx, k.qh, awx)));
-      awy = vfma(ry, p, vfma(mjy, k.d1q, vfma(cy, k.qh, awy)));
-      awz = vfma(rz, p, vfma(mjz, k.d1q, vfma(cz, k.qh, awz)));
-    }
-    const size_t l = i - i0;
-    pi[UX][l] = vsum(aux);
-    pi[UY][l] = vsum(auy);
-    pi[UZ][l] = vsum(auz);
-    pi[WX][l] = vsum(awx);
-    pi[WY][l] = vsum(awy);
-    pi[WZ][l] = vsum(awz);
-  }
-}
-
-/* Tile t of the job: first the nb diagonal tiles, then I < J row by row. */
-static void run_tile(const rl_stokes *s, size_t t) {
-  if (t < s->nb) {
-    tile_diag(s, t);
-    return;
-  }
-  t -= s->nb;
-  size_t I = 0, row = s->nb - 1;
-  while (t >= row) {
-    t -= row;
-    I++;
-    row--;
-  }
-  tile_sym(s, I, I + 1 + t);
-}
-
-/* u, w of block I's nodes: the sum over J of P[I][J] in J order. */
-static void reduce_block(const rl_stokes *s, size_t I) {
-  const size_t i0 = I * s->bs, i1 = i0 + s->bs < s->n ? i0 + s->bs : s->n;
+/* u, w of the nodes of block J: the sum over rows I <= J of P[I] in I order. */
+static void reduce_block(const rl_stokes *s, size_t J) {
+  const size_t j0 = J * s->bs, j1 = j0 + s->bs < s->n ? j0 + s->bs : s->n;
   const double mu = s->mu;
   for (int c = 0; c < NOUT; c++) {
     double *out = c < WX ? s->u + c : s->w + (c - WX);
-    for (size_t i = i0; i < i1; i++) {
+    for (size_t j = j0; j < j1; j++) {
       double sum = 0;
-      for (size_t J = 0; J < s->nb; J++) sum += part_row(s, I, J, c)[i - i0];
-      out[3 * i] = sum / mu;
+      for (size_t I = 0; I <= J; I++) sum += s->part[(I * NOUT + (size_t)c) * s->cap + j];
+      out[3 * j] = sum / mu;
     }
   }
 }
 
-/* One participant's share of the job: tiles, then (after all tiles) blocks. */
-static void run_job(rl_stokes *s) {
-  size_t t;
-  while ((t = atomic_fetch_add_explicit(&s->next_tile, 1, memory_order_relaxed)) <
-         s->ntiles) {
-    run_tile(s, t);
-    atomic_fetch_add_explicit(&s->tiles_done, 1, memory_order_release);
+#define WORK_GEN(w) ((unsigned)((w) >> 16))
+#define WORK_NB(w) ((size_t)((w) >> 8 & 0xff))
+#define WORK_TASK(w) ((size_t)((w)&0xff))
+
+/* Claim the next task of job gen; -1 when there is none left. */
+static long claim(rl_stokes *s, unsigned gen) {
+  unsigned long long w = atomic_load_explicit(&s->work, memory_order_acquire);
+  while (WORK_GEN(w) == gen && WORK_TASK(w) < 2 * WORK_NB(w))
+    if (atomic_compare_exchange_weak_explicit(&s->work, &w, w + 1, memory_order_acq_rel,
+                                              memory_order_acquire))
+      return (long)WORK_TASK(w);
+  return -1;
+}
+
+/* One participant's share of job gen: rows, then (after all rows) blocks.
+   Rows go in order, so the first, longest ones go first. */
+static void run_job(rl_stokes *s, unsigned gen) {
+  long t;
+  while ((t = claim(s, gen)) >= 0) {
+    size_t task = (size_t)t;
+    if (task < s->nb) {
+      run_row(s, task);
+      atomic_fetch_add_explicit(&s->rows_done, 1, memory_order_release);
+    } else {
+      while (atomic_load_explicit(&s->rows_done, memory_order_acquire) < s->nb)
+        cpu_relax();
+      reduce_block(s, task - s->nb);
+      atomic_fetch_add_explicit(&s->blocks_done, 1, memory_order_release);
+    }
   }
-  while (atomic_load_explicit(&s->tiles_done, memory_order_acquire) < s->ntiles)
-    cpu_relax();
-  size_t I;
-  while ((I = atomic_fetch_add_explicit(&s->next_block, 1, memory_order_relaxed)) <
-         s->nb)
-    reduce_block(s, I);
 }
 
 static long long now_ns(void) {
@@ -312,7 +254,7 @@ static long long now_ns(void) {
 static unsigned wait_job(rl_stokes *s, unsigned seen) {
   long long t0 = now_ns();
   for (unsigned k = 1;; k++) {
-    unsigned g = atomic_load_explicit(&s->gen, memory_order_acquire);
+    unsigned g = WORK_GEN(atomic_load_explicit(&s->work, memory_order_acquire));
     if (g != seen || atomic_load(&s->quit)) return g;
     cpu_relax();
     if (k % 256 == 0 && now_ns() - t0 > SPIN_NS) break;
@@ -320,7 +262,7 @@ static unsigned wait_job(rl_stokes *s, unsigned seen) {
   pthread_mutex_lock(&s->mtx);
   atomic_fetch_add(&s->sleeping, 1);
   unsigned g;
-  while ((g = atomic_load(&s->gen)) == seen && !atomic_load(&s->quit))
+  while ((g = WORK_GEN(atomic_load(&s->work))) == seen && !atomic_load(&s->quit))
     pthread_cond_wait(&s->wake, &s->mtx);
   atomic_fetch_sub(&s->sleeping, 1);
   pthread_mutex_unlock(&s->mtx);
@@ -329,12 +271,11 @@ static unsigned wait_job(rl_stokes *s, unsigned seen) {
 
 static void *worker_main(void *arg) {
   rl_stokes *s = arg;
-  unsigned seen = s->gen_start;
+  unsigned seen = WORK_GEN(atomic_load(&s->work));
   for (;;) {
     seen = wait_job(s, seen);
     if (atomic_load(&s->quit)) return NULL;
-    run_job(s);
-    atomic_fetch_add_explicit(&s->workers_done, 1, memory_order_release);
+    run_job(s, seen);
   }
 }
 
@@ -364,8 +305,7 @@ rl_stokes *rl_stokes_new(size_t nmax) {
   s->cap = padded(nmax);
   s->nthreads = 1;
   s->soa = alloc_aligned(NFIELD * s->cap * sizeof(double));
-  s->stride = block_size(nmax);
-  s->part = alloc_aligned((size_t)NBMAX * NBMAX * NOUT * s->stride * sizeof(double));
+  s->part = alloc_aligned((size_t)NBMAX * NOUT * s->cap * sizeof(double));
   if (!s->soa || !s->part || pthread_mutex_init(&s->mtx, NULL)) {
     free(s->soa);
     free(s->part);
@@ -381,13 +321,11 @@ rl_stokes *rl_stokes_new(size_t nmax) {
   }
   /* Padding nodes carry no force or torque: they add exact zeros. */
   memset(s->soa, 0, NFIELD * s->cap * sizeof(double));
-  atomic_init(&s->gen, 0);
+  atomic_init(&s->work, 0);
   atomic_init(&s->quit, 0);
   atomic_init(&s->sleeping, 0);
-  atomic_init(&s->next_tile, 0);
-  atomic_init(&s->tiles_done, 0);
-  atomic_init(&s->next_block, 0);
-  atomic_init(&s->workers_done, 0);
+  atomic_init(&s->rows_done, 0);
+  atomic_init(&s->blocks_done, 0);
   return s;
 }
 
@@ -408,7 +346,6 @@ int rl_stokes_set_threads(rl_stokes *s, int nthreads) {
   if (nthreads == 1) return 0;
   s->workers = malloc((size_t)(nthreads - 1) * sizeof *s->workers);
   if (!s->workers) return -1;
-  s->gen_start = atomic_load(&s->gen);
   for (int t = 0; t < nthreads - 1; t++) {
     if (pthread_create(&s->workers[t], NULL, worker_main, s)) {
       s->nthreads = t + 1; /* stop the ones that started */
@@ -438,29 +375,26 @@ int rl_stokes_eval(rl_stokes *s, size_t n, const double *x, const double *g,
   s->npad = npad;
   s->bs = block_size(n);
   s->nb = (npad + s->bs - 1) / s->bs;
-  s->ntiles = s->nb * (s->nb + 1) / 2;
   s->eps = eps;
   s->mu = mu;
   s->u = u;
   s->w = w;
-  atomic_store_explicit(&s->next_tile, 0, memory_order_relaxed);
-  atomic_store_explicit(&s->tiles_done, 0, memory_order_relaxed);
-  atomic_store_explicit(&s->next_block, 0, memory_order_relaxed);
-  atomic_store_explicit(&s->workers_done, 0, memory_order_relaxed);
-  const int nworkers = s->nthreads - 1;
-  if (nworkers > 0) {
-    atomic_fetch_add(&s->gen, 1); /* seq_cst: pairs with sleeping in wait_job */
-    if (atomic_load(&s->sleeping) > 0) {
-      pthread_mutex_lock(&s->mtx);
-      pthread_cond_broadcast(&s->wake);
-      pthread_mutex_unlock(&s->mtx);
-    }
+  atomic_store_explicit(&s->rows_done, 0, memory_order_relaxed);
+  atomic_store_explicit(&s->blocks_done, 0, memory_order_relaxed);
+  unsigned gen = WORK_GEN(atomic_load_explicit(&s->work, memory_order_relaxed)) + 1;
+  /* seq_cst: pairs with sleeping in wait_job */
+  atomic_store(&s->work, (unsigned long long)gen << 16 | s->nb << 8);
+  if (s->nthreads > 1 && atomic_load(&s->sleeping) > 0) {
+    pthread_mutex_lock(&s->mtx);
+    pthread_cond_broadcast(&s->wake);
+    pthread_mutex_unlock(&s->mtx);
   }
-  run_job(s);
+  run_job(s, gen);
+  /* Wait only for tasks others claimed; an idle worker is not waited for. */
   for (unsigned k = 1;
-       atomic_load_explicit(&s->workers_done, memory_order_acquire) < nworkers; k++) {
+       atomic_load_explicit(&s->blocks_done, memory_order_acquire) < s->nb; k++) {
     cpu_relax();
-    if (k % 4096 == 0) sched_yield(); /* a worker was descheduled */
+    if (k % 4096 == 0) sched_yield(); /* the claimant was descheduled */
   }
   return 0;
 }

@@ -1,0 +1,303 @@
+/*
+** rodlab-bench: the Stokes sums and the full step, timed against the plain
+** reference loop (rl_stokes_reference) in the same run, so the ratios hold
+** on a noisy machine. Every figure is the median of repeated timings.
+** Usage: rodlab-bench [quick]
+*/
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+#include "kernel/stokes.h"
+#include "kernel/stokes_fast.h"
+#include "rod/rod.h"
+#include "step/sim.h"
+
+#define PI 3.14159265358979323846
+#define MU 8.9e-8
+#define EPS 0.5
+#define DT 1e-7
+#define DS 0.1
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+static double median(double *t, int n) {
+  qsort(t, (size_t)n, sizeof *t, cmp_double);
+  return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
+}
+
+/* Repetitions so that one timing lasts about target seconds. */
+static long reps_for(double seconds_each, double target) {
+  long r = (long)(target / seconds_each);
+  return r < 1 ? 1 : r;
+}
+
+/* The rod of the benchmark: straight, Omega = (1, 0, pi/2), Table 4.2. */
+static rl_rod *bench_rod(size_t n) {
+  rl_rod *rod = rl_rod_new_straight(n, DS, 0);
+  double om[3] = {1, 0, PI / 2};
+  if (rod) rl_rod_set_omega_const(rod, om);
+  return rod;
+}
+
+/* A state a few steps into the run: non-trivial g, m, x. */
+typedef struct state {
+  size_t n;
+  double *x, *g, *m, *u, *w;
+} state;
+
+static int state_init(state *st, size_t n) {
+  rl_rod *rod = bench_rod(n);
+  rl_sim_params p = {MU, EPS, DT};
+  rl_sim *sim = rod ? rl_sim_new(&p, &rod, 1) : NULL;
+  st->n = n;
+  st->x = malloc(15 * n * sizeof(double));
+  if (!sim || !st->x || rl_sim_step(sim, 20)) {
+    rl_sim_free(sim);
+    rl_rod_free(rod);
+    return -1;
+  }
+  st->g = st->x + 3 * n;
+  st->m = st->g + 3 * n;
+  st->u = st->m + 3 * n;
+  st->w = st->u + 3 * n;
+  memcpy(st->x, rl_rod_positions(rod), 3 * n * sizeof(double));
+  rl_rod_forces(rod, rl_sim_time(sim), st->g, st->m, NULL);
+  rl_sim_free(sim);
+  rl_rod_free(rod);
+  return 0;
+}
+
+#define NTIME 15
+
+/* Median seconds per call of rl_stokes_reference. */
+static double time_reference(const state *st, double target) {
+  double t[NTIME];
+  double t0 = now();
+  rl_stokes_reference(st->n, st->x, st->g, st->m, EPS, MU, st->u, st->w);
+  long reps = reps_for(now() - t0, target);
+  for (int k = 0; k < NTIME; k++) {
+    t0 = now();
+    for (long r = 0; r < reps; r++)
+      rl_stokes_reference(st->n, st->x, st->g, st->m, EPS, MU, st->u, st->w);
+    t[k] = (now() - t0) / (double)reps;
+  }
+  return median(t, NTIME);
+}
+
+/* Median seconds per call of rl_stokes_eval with the given threads. */
+static double time_fast(const state *st, int threads, double target) {
+  rl_stokes *s = rl_stokes_new(st->n);
+  if (!s || rl_stokes_set_threads(s, threads)) {
+    rl_stokes_free(s);
+    return NAN;
+  }
+  double t[NTIME];
+  double t0 = now();
+  rl_stokes_eval(s, st->n, st->x, st->g, st->m, EPS, MU, st->u, st->w);
+  long reps = reps_for(now() - t0, target);
+  for (int k = 0; k < NTIME; k++) {
+    t0 = now();
+    for (long r = 0; r < reps; r++)
+      rl_stokes_eval(s, st->n, st->x, st->g, st->m, EPS, MU, st->u, st->w);
+    t[k] = (now() - t0) / (double)reps;
+  }
+  rl_stokes_free(s);
+  return median(t, NTIME);
+}
+
+/*
+** The baseline step: what sim.c does per step (forces, the sums, forward
+** Euler and Rodrigues), with the plain reference loop for the sums.
+*/
+static void baseline_steps(rl_rod *rod, double *buf, long nsteps, long *step) {
+  size_t n = rl_rod_n(rod);
+  double *g = buf, *m = g + 3 * n, *u = m + 3 * n, *w = u + 3 * n;
+  double *x = rl_rod_positions_mut(rod), *d = rl_rod_frames_mut(rod);
+  for (long s = 0; s < nsteps; s++, (*step)++) {
+    rl_energy e;
+    rl_rod_forces(rod, (double)*step * DT, g, m, &e);
+    rl_stokes_reference(n, x, g, m, EPS, MU, u, w);
+    for (size_t k = 0; k < n; k++) {
+      for (int c = 0; c < 3; c++) x[3 * k + c] += DT * u[3 * k + c];
+      rl_frame_rotate(d + 9 * k, w + 3 * k, DT);
+    }
+  }
+}
+
+/* Median seconds per step: the sim with the given threads, or threads = 0
+   for the baseline. */
+static double time_step(size_t n, int threads, double target) {
+  rl_rod *rod = bench_rod(n);
+  rl_sim_params p = {MU, EPS, DT};
+  rl_sim *sim = NULL;
+  double *buf = NULL;
+  long step = 0;
+  double t[NTIME], res = NAN;
+  if (!rod) return NAN;
+  if (threads > 0) {
+    sim = rl_sim_new(&p, &rod, 1);
+    if (!sim || rl_sim_set_threads(sim, threads)) goto done;
+  } else if (!(buf = malloc(12 * n * sizeof(double)))) {
+    goto done;
+  }
+  double t0 = now();
+  if (sim) rl_sim_step(sim, 10);
+  else baseline_steps(rod, buf, 10, &step);
+  long reps = reps_for((now() - t0) / 10, target);
+  for (int k = 0; k < NTIME; k++) {
+    t0 = now();
+    if (sim) {
+      if (rl_sim_step(sim, reps)) goto done;
+    } else {
+      baseline_steps(rod, buf, reps, &step);
+    }
+    t[k] = (now() - t0) / (double)reps;
+  }
+  res = median(t, NTIME);
+done:
+  rl_sim_free(sim);
+  rl_rod_free(rod);
+  free(buf);
+  return res;
+}
+
+/* Steps of the Table 4.3 standard case until the energy is <= 1e-2 fJ, and
+   the wall time; threads = 0 runs the baseline loop. */
+static double time_relax(int threads, long *steps) {
+  rl_rod *rod = bench_rod(100);
+  rl_sim_params p = {MU, EPS, DT};
+  rl_sim *sim = rod && threads > 0 ? rl_sim_new(&p, &rod, 1) : NULL;
+  double *buf = malloc(12 * 100 * sizeof(double));
+  double t0 = now(), res = NAN;
+  long step = 0;
+  if (!rod || !buf || (threads > 0 && (!sim || rl_sim_set_threads(sim, threads))))
+    goto done;
+  for (;;) {
+    rl_energy e;
+    if (sim) {
+      rl_sim_energy(sim, &e, NULL);
+      if (e.total <= 1e-2) break;
+      if (rl_sim_step(sim, 1)) goto done;
+      step++;
+    } else {
+      rl_rod_forces(rod, (double)step * DT, buf, buf + 300, &e);
+      if (e.total <= 1e-2) break;
+      baseline_steps(rod, buf, 1, &step);
+    }
+    if (step > 100000) goto done;
+  }
+  res = now() - t0;
+  *steps = step;
+done:
+  rl_sim_free(sim);
+  rl_rod_free(rod);
+  free(buf);
+  return res;
+}
+
+/*
+** Peak: 8 independent chains of AVX-512 FMAs on one core (flops/s), and one
+** dependent chain, whose rate times the FMA latency (4 cycles on Zen 4/5)
+** gives the clock.
+*/
+static void measure_peak(double *flops_per_s, double *clock_hz) {
+#if defined(__AVX512F__)
+  const long iters = 20000000;
+  __m512d a[8], b = _mm512_set1_pd(0.999999), c = _mm512_set1_pd(1e-7);
+  double t[5];
+  for (int k = 0; k < 5; k++) {
+    for (int j = 0; j < 8; j++) a[j] = _mm512_set1_pd(1.0 + j);
+    double t0 = now();
+    for (long i = 0; i < iters; i++)
+      for (int j = 0; j < 8; j++) a[j] = _mm512_fmadd_pd(a[j], b, c);
+    t[k] = now() - t0;
+    volatile double sink = _mm512_reduce_add_pd(a[0]);
+    (void)sink;
+  }
+  *flops_per_s = (double)iters * 8 * 16 / median(t, 5);
+  for (int k = 0; k < 5; k++) {
+    __m512d x = _mm512_set1_pd(1.0);
+    double t0 = now();
+    for (long i = 0; i < iters; i++) x = _mm512_fmadd_pd(x, b, c);
+    t[k] = now() - t0;
+    volatile double sink = _mm512_reduce_add_pd(x);
+    (void)sink;
+  }
+  *clock_hz = 4.0 * (double)iters / median(t, 5);
+#else
+  *flops_per_s = NAN;
+  *clock_hz = NAN;
+#endif
+}
+
+int main(int argc, char **argv) {
+  int quick = argc > 1 && strcmp(argv[1], "quick") == 0;
+  double target = quick ? 0.002 : 0.02; /* seconds per timing */
+  const size_t sizes[] = {100, 150, 250, 1000, 2000};
+  const size_t nsizes = quick ? 2 : sizeof sizes / sizeof *sizes;
+  double peak1, clock;
+  measure_peak(&peak1, &clock);
+  printf("peak: one core %.1f GFLOP/s (8 chains of AVX-512 FMA), clock %.2f GHz "
+         "(dependent FMA chain x 4 cycles); 2 cores %.1f GFLOP/s\n",
+         1e-9 * peak1, 1e-9 * clock, 2e-9 * peak1);
+  printf("flops per pair: %d symmetric (both nodes), %d one-sided\n",
+         RL_STOKES_FLOPS_SYM, RL_STOKES_FLOPS_ONE);
+  printf("\nkernel: u and w at all M nodes; ns per pair = time / M^2\n");
+  printf("%6s %12s %12s %12s %9s %9s %9s %8s %8s %8s\n", "M", "ref ns/pair",
+         "1t ns/pair", "2t ns/pair", "ref us", "1t us", "2t us", "ref/2t",
+         "2t scale", "GFLOP/s");
+  for (size_t a = 0; a < nsizes; a++) {
+    size_t n = sizes[a];
+    state st;
+    if (state_init(&st, n)) {
+      fprintf(stderr, "rodlab-bench: cannot set up M = %zu\n", n);
+      return 1;
+    }
+    double tr = time_reference(&st, target);
+    double t1 = time_fast(&st, 1, target), t2 = time_fast(&st, 2, target);
+    double pairs = (double)n * (double)n;
+    printf("%6zu %12.3f %12.3f %12.3f %9.2f %9.2f %9.2f %8.1f %8.2f %8.1f\n", n,
+           1e9 * tr / pairs, 1e9 * t1 / pairs, 1e9 * t2 / pairs, 1e6 * tr, 1e6 * t1,
+           1e6 * t2, tr / t2, t1 / t2, 1e-9 * rl_stokes_flops(n) / t2);
+    free(st.x);
+  }
+  printf("\nfull step (forces, sums, update): straight rod, Omega = (1, 0, pi/2), "
+         "mu %g, eps %g, dt %g\n", MU, EPS, DT);
+  printf("%6s %10s %10s %10s %8s %8s\n", "M", "ref us", "1t us", "2t us", "ref/2t",
+         "2t scale");
+  for (size_t a = 0; a < nsizes; a++) {
+    size_t n = sizes[a];
+    double tr = time_step(n, 0, target);
+    double t1 = time_step(n, 1, target), t2 = time_step(n, 2, target);
+    printf("%6zu %10.2f %10.2f %10.2f %8.1f %8.2f\n", n, 1e6 * tr, 1e6 * t1,
+           1e6 * t2, tr / t2, t1 / t2);
+  }
+  if (!quick) {
+    printf("\nTable 4.3 standard case (M = 100) until E <= 1e-2 fJ:\n");
+    const int modes[] = {0, 1, 2};
+    for (int k = 0; k < 3; k++) {
+      long steps = 0;
+      double t = time_relax(modes[k], &steps);
+      printf("  %-22s %6ld steps %9.3f s\n",
+             modes[k] ? (modes[k] == 1 ? "sim, 1 thread" : "sim, 2 threads")
+                      : "baseline (reference)", steps, t);
+    }
+  }
+  return 0;
+}
