@@ -132,11 +132,120 @@ static void saveline(const char *line) {
     append_history(1, history_path);
 }
 
+/*
+** Tab completion of Lua names: "rodlab.ro" completes to the fields of the
+** table (or of a userdata's __index table) named before the last '.' or ':'.
+*/
+static lua_State *completionL = NULL;
+static const char completion_key = 'c'; /* registry: the current matches */
+
+/* Walks from _G along a.b.c, through __index tables, without running code. */
+static int pushpath(lua_State *L, const char *path, size_t len) {
+  lua_pushglobaltable(L);
+  while (len > 0) {
+    size_t n = strcspn(path, ".:");
+    if (n > len)
+      n = len;
+    if (!lua_istable(L, -1) && !(luaL_getmetafield(L, -1, "__index") == LUA_TTABLE &&
+                                 (lua_remove(L, -2), 1)))
+      return 0;
+    lua_pushlstring(L, path, n);
+    lua_rawget(L, -2);
+    lua_remove(L, -2);
+    path += n;
+    len -= n;
+    if (len > 0) { /* skip the separator */
+      path++;
+      len--;
+    }
+  }
+  return 1;
+}
+
+/* Adds the string keys of the table on top that start with word. */
+static void addkeys(lua_State *L, int out, const char *head, size_t headlen,
+                    const char *word) {
+  size_t wlen = strlen(word);
+  lua_pushnil(L);
+  while (lua_next(L, -2)) {
+    lua_pop(L, 1);
+    if (lua_type(L, -1) == LUA_TSTRING) {
+      const char *k = lua_tostring(L, -1);
+      if (strncmp(k, word, wlen) == 0 && k[strspn(k, "abcdefghijklmnopqrstuvwxyz"
+                                                     "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_")] == '\0') {
+        lua_pushfstring(L, "%s%s", lua_pushlstring(L, head, headlen), k);
+        lua_remove(L, -2);
+        lua_rawseti(L, out, (lua_Integer)luaL_len(L, out) + 1);
+      }
+    }
+  }
+}
+
+/* completion_collect(text): the matches of text in a table, in the registry. */
+static int completion_collect(lua_State *L) {
+  const char *text = lua_tostring(L, 1);
+  size_t headlen = 0;
+  int out, depth;
+  for (const char *p = text; *p; p++)
+    if (*p == '.' || *p == ':')
+      headlen = (size_t)(p - text) + 1;
+  lua_newtable(L);
+  out = lua_gettop(L);
+  if (pushpath(L, text, headlen > 0 ? headlen - 1 : 0)) {
+    for (depth = 0; depth < 8; depth++) { /* the table, then its __index chain */
+      int t;
+      if (lua_istable(L, -1))
+        addkeys(L, out, text, headlen, text + headlen);
+      t = luaL_getmetafield(L, -1, "__index");
+      /* the bindings' __index is a C function with the method table as
+         its first upvalue */
+      if (t == LUA_TFUNCTION && lua_iscfunction(L, -1) && lua_getupvalue(L, -1, 1) != NULL) {
+        lua_remove(L, -2);
+        t = lua_type(L, -1);
+      }
+      if (t != LUA_TTABLE)
+        break;
+      lua_remove(L, -2);
+    }
+  }
+  lua_pushvalue(L, out);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, &completion_key);
+  return 0;
+}
+
+static char *completion_next(const char *text, int state) {
+  lua_State *L = completionL;
+  char *match = NULL;
+  int top = lua_gettop(L);
+  if (state == 0) {
+    lua_pushcfunction(L, completion_collect);
+    lua_pushstring(L, text);
+    if (lua_pcall(L, 1, 0, 0) != LUA_OK)
+      lua_pop(L, 1); /* no matches then */
+  }
+  if (lua_rawgetp(L, LUA_REGISTRYINDEX, &completion_key) == LUA_TTABLE &&
+      lua_rawgeti(L, -1, state + 1) == LUA_TSTRING)
+    match = strdup(lua_tostring(L, -1));
+  lua_settop(L, top);
+  return match;
+}
+
+static char **complete(const char *text, int start, int end) {
+  (void)start;
+  (void)end;
+  rl_attempted_completion_over = 1; /* no file names */
+  rl_completion_append_character = '\0'; /* readline resets it each time */
+  return rl_completion_matches(text, completion_next);
+}
+
 /* The history file, if HOME is set and the file can be written. */
-static void init_readline(void) {
+static void init_readline(lua_State *L) {
   const char *home = getenv("HOME");
   rl_readline_name = RL_PROGNAME;
   rl_catch_signals = 0; /* SIGINT is handled by read_tty and rl_cli_docall */
+  completionL = L;
+  rl_attempted_completion_function = complete;
+  rl_basic_word_break_characters = " \t\n\"'`@$><=;|&{(,+-*/%^~#[]})";
   if (home && *home) {
     size_t len = strlen(home) + sizeof("/" HISTORY_NAME);
     char *path = malloc(len);
@@ -271,7 +380,7 @@ int rl_cli_repl(lua_State *L) {
   int status, failures = 0;
   use_readline = isatty(0);
   if (use_readline) {
-    init_readline();
+    init_readline(L);
     printf(RL_PROGNAME " %s (git %s), %s. Ctrl-C interrupts, Ctrl-D exits.\n",
            RL_VERSION, RL_GIT_REV, LUA_RELEASE);
   }

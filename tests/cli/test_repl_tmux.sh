@@ -101,6 +101,15 @@ check "Ctrl-C interrupts a long sim:step" shows "sim:step: interrupted"
 line "print('steps ' .. tostring(s.steps > 0 and s.steps < 1000000000))"
 check "the sim stopped part way and the session goes on" showsline "steps true"
 
+keys "string.for" Tab
+sleep 0.3
+line "('completed %d', 1)"
+check "Tab completes a field of a table" showsline "completed 1"
+keys "#r:posi" Tab
+sleep 0.3
+line "()"
+check "Tab completes a method of a rod" showsline "100"
+
 line "print('history ' .. 'one')"
 showsline "history one" >/dev/null
 keys Up
