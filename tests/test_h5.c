@@ -256,6 +256,9 @@ static void check_attrs(rl_h5file *f, run *r, const char *source) {
         "%s", err);
   CHECK(memcmp(anchor, t->anchor, sizeof anchor) == 0, "tether anchor differs");
 
+  check_string_attr(f, "/rod1", "ds_units", "um");
+  check_string_attr(f, "/rod1", "a_units", "pN um^2");
+  check_string_attr(f, "/rod2", "tether_stiffness_units", "pN um^-1");
   check_string_attr(f, "/time", "units", "s");
   check_string_attr(f, "/rod1/positions", "units", "um");
   check_string_attr(f, "/rod2/velocities", "units", "um/s");

@@ -99,18 +99,17 @@ static int attr_long(hid_t obj, const char *name, long long v) {
   return attr_longs(obj, name, &v, 1);
 }
 
-/* A fixed-length, NUL-terminated UTF-8 string: what h5py and h5dump show as
-   a plain string. */
+/* A variable-length UTF-8 string: h5py reads it as str (a fixed-length one
+   would come back as bytes). */
 static int attr_string(hid_t obj, const char *name, const char *s) {
   if (!s) s = "";
   hid_t type = H5Tcopy(H5T_C_S1);
   if (type < 0) return -1;
   int rc = -1;
   hid_t space = H5Screate(H5S_SCALAR);
-  if (space >= 0 && H5Tset_size(type, strlen(s) + 1) >= 0 &&
-      H5Tset_strpad(type, H5T_STR_NULLTERM) >= 0 &&
+  if (space >= 0 && H5Tset_size(type, H5T_VARIABLE) >= 0 &&
       H5Tset_cset(type, H5T_CSET_UTF8) >= 0)
-    rc = attr_write(obj, name, type, space, s);
+    rc = attr_write(obj, name, type, space, &s);
   if (space >= 0) H5Sclose(space);
   H5Tclose(type);
   return rc;

@@ -279,12 +279,12 @@ static char *read_string(hid_t a) {
   char *s = NULL;
   if (type >= 0 && space >= 0 && H5Sget_simple_extent_npoints(space) == 1) {
     if (H5Tis_variable_str(type) > 0) {
-      hid_t mem = H5Tcopy(H5T_C_S1);
+      /* the file's type as memory type: HDF5 does not convert character sets */
+      hid_t mem = H5Tcopy(type);
       char *v = NULL;
-      if (mem >= 0 && H5Tset_size(mem, H5T_VARIABLE) >= 0 &&
-          H5Aread(a, mem, &v) >= 0 && v) {
-        s = malloc(strlen(v) + 1);
-        if (s) strcpy(s, v);
+      if (mem >= 0 && H5Aread(a, mem, &v) >= 0) {
+        s = malloc(v ? strlen(v) + 1 : 1);
+        if (s) strcpy(s, v ? v : "");
         H5free_memory(v);
       }
       if (mem >= 0) H5Tclose(mem);
