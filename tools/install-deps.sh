@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Install the Debian packages rodlab needs that are not there yet.
+set -euo pipefail
+
+packages=(gcc make cmake pkg-config liblua5.4-dev libhdf5-dev hdf5-tools
+          libreadline-dev gnuplot-nox tmux)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "rodlab: installing ${missing[*]}" >&2
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+$sudo apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
