@@ -196,6 +196,8 @@ function plot.shape(file, out, opts)
     "\n"))
 end
 
+plot.gnuplot = gnuplot
+
 plot.kinds = { energy = plot.energy, nodes = plot.nodes, waveform = plot.waveform,
                curvature = plot.curvature, shape = plot.shape }
 

@@ -14,20 +14,23 @@
 -- whole periods after the first `skip` periods (default 2) up to t_end, and
 -- the node-1 displacement over the whole run / t_end (the thesis' measure);
 -- amplitude of x at nodes 1, 50, 100 over that window; direction of travel.
--- t_end: 0.01 s (Sim 9: 0.2 s = 2e6 steps, 0.1 s with t_end9=...).
+-- t_end: 0.01 s (Sim 9: t_end9 = 0.2 s = 2e6 steps).
 --   rodlab run scenarios/thesis/wave_free.lua sims=1,7 t_end=0.005
 local thesis = require("rodlab.thesis")
 local helix = require("rodlab.helix")
 local analysis = require("rodlab.analysis")
 
 local defaults = { t_end = 0.01, t_end9 = 0.2, every = 100, skip = 2, mu_base = 8.9e-8,
-                   outdir = "runs", tag = "" }
+                   outdir = "runs", tag = "", rh_by = "4.7" }
 for k, v in pairs(thesis.standard) do defaults[k] = v end
 local P = thesis.params(defaults)
 local sims = thesis.list("sims", "1,2,3,4,5,6,7,8,9,10")
 
 local k13, t13 = helix.from_rp(1, 3)
+-- rh_by = "4.13" reads (0.5, 2.5) as (r, p) instead: the (0.0769, 0.3846)
+-- that Tables 4.11/4.14/4.15 print, to compare against reading 3.
 local k25, t25 = helix.from_rh(0.5, 2.5)
+if P.rh_by == "4.13" then k25, t25 = helix.from_rp(0.5, 2.5) end
 local spec = {
   { T = 0.001, v = 0.8 },
   { sigma = 5e4, T = 4.19e-4, v = 0.273 },

@@ -1,0 +1,22 @@
+-- rodlab report [--quick | --long] [-o FILE.md] [--figures DIR] [--runs DIR]
+-- Runs the thesis scenarios and regenerates docs/REPRODUCTION.md and
+-- docs/figures/ (lua/rodlab/report.lua). --quick: the short runs CI can
+-- afford (~1 min); default: all but the two 2e6-step runs (Sims 9, 14);
+-- --long: those too. HDF5 files of the runs go to --runs (default runs/).
+local report = require("rodlab.report")
+local usage = "usage: rodlab report [--quick | --long] [-o FILE.md] [--figures DIR] [--runs DIR]"
+local opts = {}
+local i = 1
+while i <= #arg do
+  local a = arg[i]
+  if a == "--quick" then opts.mode = "quick"
+  elseif a == "--long" then opts.mode = "long"
+  elseif a == "-o" then opts.output, i = arg[i + 1], i + 1
+  elseif a == "--figures" then opts.figdir, i = arg[i + 1], i + 1
+  elseif a == "--runs" then opts.rundir, i = arg[i + 1], i + 1
+  elseif a == "-h" or a == "--help" then print(usage) return
+  else error("report: unknown argument '" .. a .. "'\n" .. usage, 0) end
+  i = i + 1
+end
+local out = report.run(opts)
+print("wrote " .. out)

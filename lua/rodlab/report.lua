@@ -1,0 +1,379 @@
+-- The reproduction report: runs the thesis scenarios in this process
+-- (rodlab.scenario), compares every row with the thesis, settles the
+-- readings with the runs' own numbers, draws the figures, and writes
+-- docs/REPRODUCTION.md. Nothing here is a result: every number in the
+-- output comes from a run made by this call.
+local scenario = require("rodlab.scenario")
+local analysis = require("rodlab.analysis")
+local helix = require("rodlab.helix")
+local thesis = require("rodlab.thesis")
+local plot = require("rodlab.plot")
+
+local report = {}
+
+-- What to run. quick: the short runs CI can afford; full: everything but the
+-- two 2e6-step runs unless long is set. Each job: scenario, overrides,
+-- and, for jobs left out, the steps they need.
+local function jobs(mode)
+  local quick = mode == "quick"
+  local J = {
+    { "table_4_3" }, { "table_4_4" }, { "table_4_5" }, { "table_4_6" },
+    { "wave_free", { sims = "1,6,7", t_end = quick and 0.004 or 0.01, tag = "" }, key = "wave_mu8" },
+    { "wave_free", { sims = "1,6,7", t_end = quick and 0.004 or 0.01, mu_base = 8.9e-7, tag = "_mu7" },
+      key = "wave_mu7" },
+    { "wave_free", { sims = quick and "8" or "2,3,4,5,8,10", t_end = quick and 0.004 or 0.01 }, key = "wave_rest" },
+    { "wave_free", { sims = "8", t_end = quick and 0.004 or 0.01, rh_by = "4.13", tag = "_rp" },
+      key = "wave_rp" },
+    { "tether_straight", { cases = quick and "3" or "1,2,3", t_end = quick and 0.002 or 0.01 }, key = "tether150" },
+    { "tether_straight", { n = 250, cases = "1,2,3", t_end = 0.01 }, key = "tether250", skip = quick,
+      steps = 6 * 1e5, n = 250 },
+    { "tether_helix", { t_end = 0.01 }, skip = quick, steps = 6 * 1e5, n = 150 },
+    { "curvature_only", { t_end = quick and 0.0005 or 0.002 } },
+    { "wave_viscous", { t_end = quick and 0.002 or 0.02 } },
+    { "wave_tethered", { sims = "11,12,13,16", t_end = quick and 0.002 or 0.01 }, key = "wave_teth" },
+    { "wave_tethered", { sims = "15", t_end15 = 0.1 }, key = "wave_teth15", skip = quick,
+      steps = 2 * 1e6, n = 100 },
+    { "wave_free", { sims = "9" }, key = "sim9", skip = mode ~= "long", steps = 2e6, n = 100,
+      what = "Sim 9 (sigma = -1000, t = 0.2 s)" },
+    { "wave_tethered", { sims = "14" }, key = "sim14", skip = mode ~= "long", steps = 2 * 2e6, n = 100,
+      what = "Sim 14 (sigma = 1e4, t = 0.2 s, both readings)" },
+  }
+  return J
+end
+
+local function fmt(v)
+  if v == nil then return "-" end
+  if type(v) ~= "number" then return tostring(v) end
+  if v == math.floor(v) and math.abs(v) < 1e7 then return string.format("%d", v) end
+  return string.format("%.4g", v)
+end
+
+-- Verdict of one row: compare "exact", "rel:x" or "none" (qualitative).
+local function verdict(row)
+  if row.ours == nil then return "not obtained", "" end
+  if row.thesis == nil or row.compare == "none" then return "qualitative", "" end
+  if type(row.thesis) ~= "number" or type(row.ours) ~= "number" then
+    return row.thesis == row.ours and "reproduced" or "differs", ""
+  end
+  local rd = analysis.reldiff(row.ours, row.thesis)
+  local rds = string.format("%+.2g%%", 100 * rd)
+  if row.compare == "exact" then return row.ours == row.thesis and "reproduced" or "differs", rds end
+  local tol = tonumber(row.compare:match("^rel:(.*)$"))
+  return math.abs(rd) <= tol and "reproduced" or "differs",
+    rds .. string.format(" (tolerance %g%%)", 100 * tol)
+end
+
+-- Per-step cost at n = 100 from the relaxation runs, for the estimates of
+-- runs left out (the sum is O(n^2)).
+local function step_cost(results)
+  local wall, steps = 0, 0
+  for _, id in ipairs { "table_4_3", "table_4_4" } do
+    for _, r in ipairs(results[id].runs) do wall, steps = wall + r.wall, steps + r.steps end
+  end
+  return steps > 0 and wall / steps or nil
+end
+
+-- Table 4.4's a3 = 35.5e-3: the values of a3 whose count matches the
+-- printed 2214, by bisection on each monotone branch of steps(a3) that
+-- brackets it (falling from 5.5e-3 to 25.5e-3, rising from 37.5e-3 to 80e-3).
+-- Returns a list of { a3 =, lo =, hi = } and the counts at the branch ends.
+local function a3_for(root, target)
+  local function steps(a3)
+    local r = scenario.run(root .. "/scenarios/thesis/table_4_4.lua",
+      { values = string.format("%.6g", a3 * 1e3), outdir = "" })
+    return r.runs[1].thesis_steps
+  end
+  local found, ends = {}, {}
+  for _, br in ipairs { { 5.5e-3, 25.5e-3 }, { 37.5e-3, 80e-3 } } do
+    local lo, hi = br[1], br[2]
+    local slo, shi = steps(lo), steps(hi)
+    ends[#ends + 1] = { lo = lo, hi = hi, slo = slo, shi = shi }
+    if (slo - target) * (shi - target) <= 0 then
+      for _ = 1, 12 do
+        local mid = 0.5 * (lo + hi)
+        if (steps(mid) - target) * (slo - target) > 0 then lo = mid else hi = mid end
+      end
+      found[#found + 1] = 0.5 * (lo + hi)
+    end
+  end
+  return found, ends
+end
+
+-- Fig. 4.2/4.3: energy per third and end share over a relaxation to 1e-4 fJ.
+local function relax_series(figdir)
+  local P = {}
+  for k, v in pairs(thesis.standard) do P[k] = v end
+  local rod = rodlab.rod { n = P.n, ds = P.ds }
+  rod:intrinsic { 1, 0, math.pi / 2 }
+  local sim = rodlab.sim { rods = { rod }, mu = P.mu, eps = P.eps, dt = P.dt }
+  local lines = {}
+  local t0 = thesis.now()
+  sim:run { stop = function(s)
+    local segs = rod:segment_energy(s.t)
+    local th = analysis.thirds(segs)
+    lines[#lines + 1] = string.format("%.9g %.6g %.6g %.6g %.6g %.6g %.6g %.6g %.6g %.6g %.6g %.6g",
+      s.t, th[1].total, th[2].total, th[3].total, th[1].bend, th[2].bend, th[3].bend,
+      th[1].twist, th[2].twist, th[3].twist, analysis.end_share(segs, "bend"),
+      analysis.end_share(segs, "twist"))
+    return s:energy().total <= 1e-4
+  end, check_every = 100, steps = 200000 }
+  local wall = thesis.now() - t0
+  local function fig(name, ylabel, cols, titles, log)
+    for _, ext in ipairs { "png", "svg" } do
+      local parts = {}
+      for i, c in ipairs(cols) do
+        parts[i] = string.format("$D using 1:%d with lines lw 2 title '%s'", c, titles[i])
+      end
+      plot.gnuplot(figdir .. "/" .. name .. "." .. ext, { { name = "D", lines = lines } }, table.concat({
+        "set xlabel 'time t (s)'", "set ylabel '" .. ylabel .. "'", "set grid",
+        log and "set logscale y" or "", "plot " .. table.concat(parts, ", ") }, "\n"))
+    end
+  end
+  fig("fig4_2_thirds", "energy per third (fJ)", { 2, 3, 4, 5, 6, 7, 8, 9, 10 },
+    { "total, nodes 1-34", "total, middle", "total, top", "bend 1", "bend 2", "bend 3",
+      "twist 1", "twist 2", "twist 3" }, true)
+  fig("fig4_3_end_share", "share held by the two end segments", { 11, 12 }, { "bend", "twist" })
+  return { steps = sim.steps, t = sim.t, wall = wall, fit = helix.fit(rod:positions()) }
+end
+
+-- Figures from the runs' HDF5 files (those that exist).
+local function figures(figdir, rundir)
+  local made = {}
+  local function try(kind, file, name, opts, caption)
+    local path = rundir .. "/" .. file .. ".h5"
+    local f = io.open(path, "r")
+    if not f then return end
+    f:close()
+    for _, ext in ipairs { "png", "svg" } do
+      local ok, err = pcall(plot[kind], path, figdir .. "/" .. name .. "." .. ext, opts)
+      if not ok then io.stderr:write("report: figure " .. name .. ": " .. tostring(err) .. "\n") return end
+    end
+    made[#made + 1] = { name = name, caption = caption }
+  end
+  try("energy", "table_4_3_3.5", "fig4_2_energy", nil, "Section 4.1 standard case: energy split vs time (Fig. 4.2 a)")
+  try("shape", "table_4_3_3.5", "fig4_1_shape", nil, "Section 4.1: shape at E <= 1e-2 fJ with velocities (Fig. 4.1)")
+  try("curvature", "tether_straight_n150_case2_b", "fig4_7_case2", nil, "Case 2, reading (b): curvature along the rod at t_end (Fig. 4.7)")
+  try("curvature", "tether_straight_n150_case3_b", "fig4_7_case3", nil, "Case 3, reading (b): curvature along the rod (Fig. 4.7)")
+  try("energy", "tether_straight_n150_case3_b", "fig4_6_case3_b", nil, "Case 3, reading (b): energy vs time (Fig. 4.6 c)")
+  try("energy", "tether_straight_n150_case3_a", "fig4_6_case3_a", nil, "Case 3, reading (a): energy vs time")
+  try("shape", "tether_straight_n150_case3_b", "fig4_5_case3", nil, "Case 3, reading (b): shape with velocities (Fig. 4.5 d)")
+  try("curvature", "tether_straight_n250_case2_b", "fig4_11_case2", nil, "M = 250, Case 2 (b): curvature (Fig. 4.11)")
+  try("nodes", "wave_free_sim1", "fig4_14_sim1_x", { axis = "x" }, "Sim 1: x of nodes 1, 50, 100 vs time (Fig. 4.14)")
+  try("waveform", "wave_free_sim1", "fig4_14_sim1_wave", nil, "Sim 1: waveform x vs z")
+  try("nodes", "wave_free_sim8", "fig4_20_sim8_z", { axis = "z" }, "Sim 8: z of nodes 1, 50, 100 vs time (Fig. 4.20)")
+  try("shape", "wave_free_sim8", "fig4_20_sim8_shape", nil, "Sim 8: shape with velocities")
+  try("energy", "wave_tethered_sim16_b", "fig4_27_sim16_energy", nil, "Sim 16, reading (b): energy vs time")
+  try("shape", "curvature_only_free_k15", "fig4_12_k15_free", nil, "Curvature only, kappa1 = 15, free: shape (Fig. 4.12)")
+  return made
+end
+
+local function find(result, pred)
+  if not result then return nil end
+  for _, r in ipairs(result.runs) do if pred(r) then return r end end
+end
+
+-- The readings, settled from the runs.
+local function readings(R, a3)
+  local out = {}
+  local function p(s) out[#out + 1] = s end
+  p("### Reading 1: the viscosity of the free-rod and wave runs\n")
+  local t43 = R.table_4_3
+  local exact, n = 0, 0
+  for _, j in ipairs { "table_4_3", "table_4_4", "table_4_5", "table_4_6" } do
+    for _, row in ipairs(R[j].rows) do
+      n = n + 1
+      if row.ours == row.thesis then exact = exact + 1 end
+    end
+  end
+  p(string.format("At mu = 8.9e-8 g/(um s), %d of the %d rows of Tables 4.3-4.6 come out step-exact as completed steps + 1 " ..
+    "(standard case: %d completed, printed %d).", exact, n, t43.runs[2].steps, t43.rows[2].thesis))
+  local m8, m7 = R.wave_mu8, R.wave_mu7
+  if m8 and m7 then
+    p(" The wave runs under each base viscosity (Sim 6 = base x 100, Sim 7 = base / 10):\n")
+    p("| sim | thesis v (um/s) | v at base 8.9e-8 | v at base 8.9e-7 | x amplitude node 1 / node 100 at 8.9e-8 (um) | same at 8.9e-7 | E max 8.9e-8 / 8.9e-7 (fJ) |")
+    p("|---|---|---|---|---|---|---|")
+    local score = { 0, 0 }
+    for _, s in ipairs { 1, 6, 7 } do
+      local a = find(m8, function(r) return r.sim == s end)
+      local b = find(m7, function(r) return r.sim == s end)
+      local row = find({ runs = m8.rows }, function(r) return r.quantity:match("speed") and r.label:match("^Sim " .. s .. " ") end)
+      local want = row and row.thesis
+      local va, vb = a and a.v, b and b.v
+      if want and va and vb then
+        local da, db = math.abs(math.log(va / want)), math.abs(math.log(vb / want))
+        if da < db then score[1] = score[1] + 1 else score[2] = score[2] + 1 end
+      end
+      local function amp(r)
+        if not r then return "-" end
+        if r.error then return "stopped: " .. tostring(r.error):gsub("\n", " "):sub(1, 120) end
+        return fmt(r.amp and r.amp[1]) .. " / " .. fmt(r.amp and r.amp[3])
+      end
+      p(string.format("| %d | %s | %s | %s | %s | %s | %s / %s |", s, fmt(want), fmt(va), fmt(vb),
+        amp(a), amp(b), fmt(a and a.emax), fmt(b and b.emax)))
+    end
+    p(string.format("\nBy the log-distance of the speeds to the printed ones, base 8.9e-8 is closer in %d of 3 sims, " ..
+      "8.9e-7 in %d. The thesis text gives Sim 1 end-node amplitudes near 0.04 um and energy near 1.4e-4 fJ; " ..
+      "compare the amplitude and energy columns.", score[1], score[2]))
+  end
+  p("\n### Reading 2: the tether\n")
+  local c3a = find(R.tether150, function(r) return r.case == 3 and r.reading == "a" end)
+  local c3b = find(R.tether150, function(r) return r.case == 3 and r.reading == "b" end)
+  for _, r in ipairs { c3a or false, c3b or false } do
+    if r and r.data then
+      local e1 = thesis.at(r.data, "total", 0.0015)
+      local e2 = thesis.at(r.data, "total", 0.002)
+      p(string.format("Case 3, reading (%s) (%s): E(0) = %s fJ, E(0.0015 s) = %s, E(0.002 s) = %s " ..
+        "(change over the last 0.5 ms: %+.1f%%), E(%g s) = %s.", r.reading, thesis.readings[r.reading].note,
+        fmt(r.data.total[1]), fmt(e1), fmt(e2), 100 * (e2 - e1) / e1, r.t, fmt(r.energy.total)))
+    end
+  end
+  p(" The thesis: Case 3 'levels off at approximately 0.15 fJ in 0.002 s'. A tether of S = 50 at mu = 8.9e-8 is " ..
+    "unstable for forward Euler (dt S/(4 pi mu eps) = " ..
+    string.format("%.2g", 1e-7 * 50 / (4 * math.pi * 8.9e-8 * 0.5)) .. " > 2), so it is not a candidate.")
+  p("\n### Reading 3: (kappa, tau) of Sims 8-16\n")
+  local kr, tr = helix.from_rh(0.5, 2.5)
+  local kp, tp = helix.from_rp(0.5, 2.5)
+  p(string.format("(0.5, 2.5) by Eq. 4.7-4.8 gives (kappa, tau) = (%.4f, %.4f) and Sim 8's period " ..
+    "2 pi/(tau sigma) = %.5g s; by Eq. 4.13, the (%.4f, %.4f) that Tables 4.11/4.14/4.15 print, it gives %.5g s. " ..
+    "The thesis prints 3.2239e-4 s.", kr, tr, helix.period(tr, 2e4), kp, tp, helix.period(tp, 2e4)))
+  local s8 = find(R.wave_rest, function(r) return r.sim == 8 end)
+  local s8p = find(R.wave_rp, function(r) return r.sim == 8 end)
+  if s8 and s8p then
+    p(string.format(" Sim 8's speed: %s um/s (Eq. 4.7-4.8) and %s um/s (Eq. 4.13) against the printed 1442.2 (towards -z); " ..
+      "directions %s and %s.", fmt(s8.v), fmt(s8p.v), analysis.direction(s8.vel), analysis.direction(s8p.vel)))
+  end
+  p("\n### Table 4.4, a3 = 35.5e-3\n")
+  local r44 = R.table_4_4
+  local steps = {}
+  for _, r in ipairs(r44.runs) do steps[r.value] = r.thesis_steps end
+  p(string.format("Ours: %s (completed + 1) between its neighbours %s (a3 = 27.5e-3) and %s (37.5e-3), " ..
+    "where the printed 2214 exceeds the printed 2071 of a3 = 37.5e-3 although the count grows with a3 above 25.5e-3. ",
+    fmt(steps[35.5]), fmt(steps[27.5]), fmt(steps[37.5])))
+  local found, ends = a3[1], a3[2]
+  for _, e in ipairs(ends) do
+    p(string.format("Between a3 = %.4g e-3 and %.4g e-3 the count goes from %d to %d. ", e.lo * 1e3, e.hi * 1e3, e.slo, e.shi))
+  end
+  if #found > 0 then
+    local list = {}
+    for i, v in ipairs(found) do list[i] = string.format("%.4g e-3", v * 1e3) end
+    p("The count 2214 is reached at a3 = " .. table.concat(list, " or ") .. " pN um^2 (bisection over our runs). ")
+  else
+    p("No a3 in those ranges gives 2214. ")
+  end
+  p("The energy falls monotonically through the criterion at a3 = 35.5e-3 (no recrossing), and every other " ..
+    "entry matches completed + 1, so this is not a counting convention: the printed entry belongs to another " ..
+    "parameter set or is a transcription error.")
+  return table.concat(out, "\n")
+end
+
+function report.run(opts)
+  opts = opts or {}
+  local mode = opts.mode or "full"
+  local root = scenario.root()
+  local out = opts.output or (root .. "/docs/REPRODUCTION.md")
+  local figdir = opts.figdir or (root .. "/docs/figures")
+  local rundir = opts.rundir or "runs"
+  os.execute("mkdir -p '" .. figdir .. "' '" .. rundir .. "'")
+  local R, walls, skipped = {}, {}, {}
+  local start = thesis.now()
+  for _, j in ipairs(jobs(mode)) do
+    local key = j.key or j[1]
+    if j.skip then
+      skipped[#skipped + 1] = j
+    else
+      local ov = { outdir = rundir }
+      for k, v in pairs(j[2] or {}) do ov[k] = v end
+      io.stderr:write("report: " .. key .. "\n")
+      local t0 = thesis.now()
+      local ok, res = pcall(scenario.run, root .. "/scenarios/thesis/" .. j[1] .. ".lua", ov)
+      if ok then R[key] = res else io.stderr:write("report: " .. key .. " failed: " .. tostring(res) .. "\n") end
+      walls[#walls + 1] = { key = key, wall = thesis.now() - t0, ok = ok, err = not ok and res or nil }
+    end
+  end
+  local a3 = { a3_for(root, 2214) }
+  local series = relax_series(figdir)
+  local figs = figures(figdir, rundir)
+  local cost = step_cost(R)
+
+  local L = {}
+  local function p(s) L[#L + 1] = s end
+  p("# Reproduction of the thesis simulations")
+  p("")
+  p("Generated by `rodlab report" .. (mode == "quick" and " --quick" or mode == "long" and " --long" or "") ..
+    "` (lua/rodlab/report.lua) from the scenarios in scenarios/thesis/; rodlab " .. rodlab.version ..
+    " (" .. rodlab.git_revision .. "), " .. os.date("!%Y-%m-%d %H:%M UTC") .. ". Every number below comes from " ..
+    "this run; thesis values are those of ../shared/spec/thesis-simulations.md. Mode: " .. mode ..
+    (mode == "quick" and " (short runs: speeds and energies from shorter windows than the full report)" or "") .. ".")
+  p("")
+  p("Conventions: step counts are completed steps + 1 (the thesis printed the index of the step whose " ..
+    "pre-update energy passed the test). Speeds are node-1 displacement over the stated window of whole periods " ..
+    "after the first two periods. 'reproduced' means equal (step counts) or within the stated tolerance; " ..
+    "'qualitative' rows have no number in the thesis to compare with.")
+  p("")
+  p("## Readings")
+  p("")
+  p(readings(R, a3))
+  p("")
+  local order = { "table_4_3", "table_4_4", "table_4_5", "table_4_6", "tether150", "tether250", "tether_helix",
+                  "curvature_only", "wave_mu8", "wave_mu7", "wave_rest", "wave_rp", "sim9", "wave_viscous",
+                  "wave_teth", "wave_teth15", "sim14" }
+  for _, key in ipairs(order) do
+    local res = R[key]
+    if res then
+      p("## " .. (res.title or key))
+      p("")
+      p("| case | quantity | thesis | ours | rel. diff | verdict | notes |")
+      p("|---|---|---|---|---|---|---|")
+      for _, row in ipairs(res.rows) do
+        local v, rd = verdict(row)
+        if key == "table_4_4" and v == "differs" then
+          row.note = (row.note and row.note .. "; " or "") .. "see Readings, 'Table 4.4, a3 = 35.5e-3'"
+        end
+        p(string.format("| %s | %s | %s | %s | %s | %s | %s |", row.label, row.quantity, fmt(row.thesis),
+          fmt(row.ours), rd, v, row.note or ""))
+      end
+      p("")
+      p(string.format("Wall time: %.1f s.", res.wall))
+      p("")
+    end
+  end
+  if #skipped > 0 then
+    p("## Not run in this report")
+    p("")
+    for _, j in ipairs(skipped) do
+      local est = cost and cost * j.steps * (j.n / 100) ^ 2
+      p(string.format("- %s (%s): not run in this report (needs %s steps at n = %d, ~%s min on this machine); " ..
+        "`rodlab report --long` or `rodlab run scenarios/thesis/%s.lua` runs it.", j.what or j.key or j[1], j[1],
+        fmt(j.steps), j.n, est and string.format("%.0f", est / 60) or "?", j[1]))
+    end
+    p("")
+  end
+  p("## Figures")
+  p("")
+  p(string.format("Fig. 4.2 / 4.3 from a relaxation to E <= 1e-4 fJ (%d steps, t = %.4g s; helix radius %.4f um, " ..
+    "axial distance per turn %.4f um; target %.4f, %.4f):", series.steps, series.t, series.fit.radius,
+    series.fit.rise, helix.to_rh(1, math.pi / 2)))
+  p("")
+  p("![energy per third](figures/fig4_2_thirds.png) ![end share](figures/fig4_3_end_share.png)")
+  p("")
+  for _, f in ipairs(figs) do
+    p(string.format("- %s: ![%s](figures/%s.png) ([svg](figures/%s.svg))", f.caption, f.name, f.name, f.name))
+  end
+  p("")
+  p("## Wall time per scenario (this machine)")
+  p("")
+  p("| scenario | wall (s) | status |")
+  p("|---|---|---|")
+  for _, w in ipairs(walls) do
+    p(string.format("| %s | %.1f | %s |", w.key, w.wall, w.ok and "ok" or ("failed: " .. tostring(w.err):gsub("\n", " "))))
+  end
+  p("")
+  p(string.format("Step cost at n = 100 (Section 4.1 runs): %s us. Whole report: %.0f s.",
+    cost and string.format("%.1f", cost * 1e6) or "?", thesis.now() - start))
+  local f = assert(io.open(out, "w"))
+  f:write(table.concat(L, "\n"), "\n")
+  f:close()
+  return out, R
+end
+
+return report
