@@ -135,6 +135,22 @@ tet:tether{ node = 1, stiffness = 50, anchor = { 0, 0, 0 } }
 local ts = rodlab.sim{ rods = { tet }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
 err(function() ts:run{ steps = 5000 } end, "run went unstable at step")
 check(ts.steps < 500, "stopped within a few hundred steps: " .. ts.steps)
+-- ... and what it wrote stays readable, with the reason recorded
+local tet2 = rodlab.rod{ n = 150, ds = 0.1 }
+tet2:intrinsic{ 4.4, 0, 5.7188 }
+tet2:tether{ node = 1, stiffness = 50, anchor = { 0, 0, 0 } }
+local ts2 = rodlab.sim{ rods = { tet2 }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+os.remove("test_api_blowup.h5")
+err(function() ts2:run{ steps = 5000, output = "test_api_blowup.h5", every = 10 } end, "output kept in test_api_blowup.h5")
+do
+  local f <close> = rodlab.open("test_api_blowup.h5")
+  local steps = f:read("/step")
+  check(#steps >= 2 and steps[#steps] == ts2.steps, "records up to the last good step: " .. tostring(steps[#steps]))
+  check(tostring(f:attrs("/").stop_reason):find("unstable", 1, true), "stop_reason names the blow-up")
+  local x = f:read("/rod1/positions")
+  check(#x == #steps and #x[1] == 150, "positions readable")
+end
+err(function() ts2:run{ steps = 1, output = "test_api_blowup.h5" } end, "test_api_blowup.h5")
 
 -- closing
 do
