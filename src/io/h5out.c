@@ -17,6 +17,7 @@
 #include <hdf5.h>
 
 #include "io/h5out.h"
+#include "io/h5read.h"
 #include "version.h"
 
 #define NCOMP 6 /* energy components, in this order */
@@ -43,16 +44,9 @@ struct rl_h5 {
 };
 
 
-/* The innermost message of the HDF5 error stack: the most specific one. */
-static herr_t first_error(unsigned n, const H5E_error2_t *e, void *ud) {
-  if (n == 0 && e->desc) snprintf(ud, 160, "%s", e->desc);
-  return 0;
-}
-
 static int fail(char *err, size_t errlen, const char *fmt, ...) {
-  char detail[160] = "";
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, first_error, detail);
-  H5Eclear2(H5E_DEFAULT);
+  char detail[256];
+  rl_h5_detail(detail, sizeof detail);
   if (err && errlen) {
     va_list ap;
     va_start(ap, fmt);
@@ -351,7 +345,7 @@ static int create_rod(rl_h5 *h, size_t i, const rl_rod *rod) {
 
 rl_h5 *rl_h5_create(const char *path, int overwrite, rl_sim *sim,
                     const rl_h5_meta *meta, char *err, size_t errlen) {
-  H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* errors come back as messages */
+  rl_h5_quiet(); /* errors come back as messages */
   if (!overwrite && access(path, F_OK) == 0) {
     snprintf(err, errlen,
              "output file '%s' exists; remove it or allow overwriting it "
@@ -417,6 +411,7 @@ rl_h5 *rl_h5_create(const char *path, int overwrite, rl_sim *sim,
 ** in the middle of an append.
 */
 int rl_h5_append(rl_h5 *h, rl_sim *sim, char *err, size_t errlen) {
+  rl_h5_detail(NULL, 0);
   if (rl_sim_nrods(sim) != h->nrods) {
     snprintf(err, errlen, "'%s' was created for %zu rods, the sim has %zu",
              h->path, h->nrods, rl_sim_nrods(sim));
@@ -606,6 +601,7 @@ static int read_times(rl_h5 *h, double **times, char *err, size_t errlen) {
 
 int rl_h5_close(rl_h5 *h, const char *stop_reason, char *err, size_t errlen) {
   if (!h) return 0;
+  rl_h5_detail(NULL, 0);
   int rc = 0;
   double *times = NULL;
   if (H5Adelete(h->file, "stop_reason") < 0 ||

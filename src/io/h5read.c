@@ -16,16 +16,33 @@ struct rl_h5file {
   char path[];
 };
 
-static herr_t first_error(unsigned n, const H5E_error2_t *e, void *ud) {
-  if (n == 0 && e->desc) snprintf(ud, 160, "%s", e->desc);
+static char first_failure[256];
+
+static herr_t innermost(unsigned n, const H5E_error2_t *e, void *ud) {
+  if (n == 0 && e->desc) snprintf(first_failure, sizeof first_failure, "%s", e->desc);
   return 0;
 }
 
-/* "<message> in <file>" plus the innermost HDF5 error, if any. */
+/* Called by HDF5 when one of its API calls fails. */
+static herr_t note_failure(hid_t stack, void *ud) {
+  if (!first_failure[0]) H5Ewalk2(stack, H5E_WALK_UPWARD, innermost, NULL);
+  return 0;
+}
+
+void rl_h5_quiet(void) {
+  H5Eset_auto2(H5E_DEFAULT, note_failure, NULL);
+  first_failure[0] = '\0';
+}
+
+void rl_h5_detail(char *buf, size_t len) {
+  if (buf && len) snprintf(buf, len, "%s", first_failure);
+  first_failure[0] = '\0';
+}
+
+/* "<message> in <file>" plus HDF5's own message, if any. */
 static int fail(const rl_h5file *f, char *err, size_t errlen, const char *fmt, ...) {
-  char detail[160] = "";
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, first_error, detail);
-  H5Eclear2(H5E_DEFAULT);
+  char detail[256];
+  rl_h5_detail(detail, sizeof detail);
   if (err && errlen) {
     va_list ap;
     va_start(ap, fmt);
@@ -40,7 +57,7 @@ static int fail(const rl_h5file *f, char *err, size_t errlen, const char *fmt, .
 }
 
 rl_h5file *rl_h5file_open(const char *path, char *err, size_t errlen) {
-  H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* errors come back as messages */
+  rl_h5_quiet(); /* errors come back as messages */
   size_t len = strlen(path);
   rl_h5file *f = malloc(sizeof *f + len + 1);
   if (!f) {
@@ -83,7 +100,10 @@ static int path_exists(hid_t file, const char *path) {
     if (*p == '/' || *p == '\0') {
       char c = *p;
       *p = '\0';
-      if (p > buf && p[-1] != '/' && H5Lexists(file, buf, H5P_DEFAULT) <= 0) return 0;
+      if (p > buf && p[-1] != '/' && H5Lexists(file, buf, H5P_DEFAULT) <= 0) {
+        rl_h5_detail(NULL, 0); /* a missing link is an answer, not an error */
+        return 0;
+      }
       *p = c;
       if (c == '\0') return 1;
     }
@@ -92,8 +112,8 @@ static int path_exists(hid_t file, const char *path) {
 
 static hid_t open_object(rl_h5file *f, const char *path, const char *what,
                          char *err, size_t errlen) {
+  rl_h5_detail(NULL, 0); /* each call reports its own failures */
   if (strcmp(path, "/") != 0 && !path_exists(f->file, path)) {
-    H5Eclear2(H5E_DEFAULT);
     snprintf(err, errlen, "no %s '%s' in '%s'", what, path, f->path);
     return -1;
   }
@@ -119,7 +139,7 @@ long rl_h5file_records(rl_h5file *f) {
   char err[8];
   if (!path_exists(f->file, "/time") ||
       rl_h5file_dims(f, "/time", &rank, dims, err, sizeof err) < 0 || rank != 1) {
-    H5Eclear2(H5E_DEFAULT);
+    rl_h5_detail(NULL, 0);
     return -1;
   }
   return (long)dims[0];
@@ -152,7 +172,7 @@ long rl_h5file_member(rl_h5file *f, const char *group, size_t idx, char *name,
   if (kind) {
     if (o < 0) {
       *kind = RL_H5_OTHER; /* a dangling link */
-      H5Eclear2(H5E_DEFAULT);
+      rl_h5_detail(NULL, 0);
     } else {
       H5I_type_t t = H5Iget_type(o);
       *kind = t == H5I_GROUP ? RL_H5_GROUP : t == H5I_DATASET ? RL_H5_DATASET : RL_H5_OTHER;
@@ -360,7 +380,7 @@ int rl_h5file_attr_string(rl_h5file *f, const char *obj, const char *name,
   if (!s) {
     snprintf(err, errlen, "attribute '%s' of '%s' in '%s' is not a string", name, obj,
              f->path);
-    H5Eclear2(H5E_DEFAULT);
+    rl_h5_detail(NULL, 0);
     return -1;
   }
   size_t len = strlen(s);

@@ -55,4 +55,13 @@ int rl_h5file_attr_numbers(rl_h5file *f, const char *obj, const char *name,
 int rl_h5file_attr_string(rl_h5file *f, const char *obj, const char *name,
                           char *buf, size_t buflen, char *err, size_t errlen);
 
+/*
+** HDF5's own errors, shared with the writer (h5out.c). rl_h5_quiet stops
+** HDF5 printing its error stack and keeps instead the most specific message
+** of the first HDF5 call that fails afterwards; rl_h5_detail copies that
+** message into buf ("" if none; buf may be NULL) and forgets it.
+*/
+void rl_h5_quiet(void);
+void rl_h5_detail(char *buf, size_t len);
+
 #endif
