@@ -23,9 +23,6 @@ int rl_cli_report(lua_State *L, const char *pname, int status);
 */
 int rl_cli_docall(lua_State *L, int narg, int nres);
 
-/* Whether a SIGINT arrived during the last rl_cli_docall. */
-int rl_cli_interrupted(void);
-
 /*
 ** Reads, evaluates and prints until end of input. With a terminal on stdin
 ** it uses readline (history in ~/.rodlab_history); otherwise it reads plain

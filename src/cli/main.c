@@ -118,10 +118,6 @@ int rl_cli_docall(lua_State *L, int narg, int nres) {
   return status;
 }
 
-int rl_cli_interrupted(void) {
-  return got_sigint;
-}
-
 /* Exit status of a failed run. */
 static int failure(void) {
   return got_sigint ? EXIT_INTERRUPTED : EXIT_FAILURE;

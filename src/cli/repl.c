@@ -384,8 +384,9 @@ int rl_cli_repl(lua_State *L) {
     printf(RL_PROGNAME " %s (git %s), %s. Ctrl-C interrupts, Ctrl-D exits.\n",
            RL_VERSION, RL_GIT_REV, LUA_RELEASE);
   }
-  /* Between reading and running, Ctrl-C must not end the session. */
-  ign.sa_handler = SIG_IGN;
+  /* On a terminal, Ctrl-C between reading and running must not end the
+     session; a pipe keeps the default. */
+  ign.sa_handler = use_readline ? SIG_IGN : SIG_DFL;
   ign.sa_flags = 0;
   sigemptyset(&ign.sa_mask);
   sigaction(SIGINT, &ign, &oldsa);
