@@ -58,6 +58,13 @@ local function verdict(row)
   local rd = analysis.reldiff(row.ours, row.thesis)
   local rds = string.format("%+.2g%%", 100 * rd)
   if row.compare == "exact" then return row.ours == row.thesis and "reproduced" or "differs", rds end
+  if row.compare == "sig" then
+    -- equal when ours is rounded to the significant digits the thesis printed
+    local digits = #(string.format("%.10e", row.thesis):match("^%-?([%d.]+)e"):gsub("%.", ""):gsub("0+$", ""))
+    local rounded = tonumber(string.format("%." .. math.max(digits - 1, 0) .. "e", row.ours))
+    return rounded == tonumber(string.format("%." .. math.max(digits - 1, 0) .. "e", row.thesis))
+      and "reproduced" or "differs", rds .. string.format(" (at the %d printed digits)", digits)
+  end
   local tol = tonumber(row.compare:match("^rel:(.*)$"))
   return math.abs(rd) <= tol and "reproduced" or "differs",
     rds .. string.format(" (tolerance %g%%)", 100 * tol)

@@ -61,7 +61,7 @@ for _, i in ipairs(sims) do
   local T = helix.period(tau, sigma)
   local name = string.format("wave_free_sim%d%s", i, P.tag)
   local label = string.format("Sim %d (mu = %g)", i, Q.mu)
-  row(label, "period T = 2 pi/(tau sigma), s", sp.T, T, "s", "rel:0.01")
+  row(label, "period T = 2 pi/(tau sigma), s", sp.T, T, "s", "sig")
   local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
   r.label, r.name, r.sim, r.period, r.mu = label, name, i, T, Q.mu
   result.wall = result.wall + r.wall
