@@ -407,13 +407,25 @@ static void test_round_trip(void) {
   CHECK(f && rl_h5file_records(f) == 0, "overwritten file has no records");
   rl_h5file_close(f);
 
-  /* HDF5 failures come back as messages. */
+  /* HDF5 failures come back as messages, with HDF5's own, and HDF5 prints
+     nothing: stderr goes to a file meanwhile. */
+  fflush(stderr);
+  FILE *quiet = tmpfile();
+  int saved = dup(2);
+  dup2(fileno(quiet), 2);
   h = rl_h5_create("no/such/dir/x.h5", 1, r.sim, NULL, err, sizeof err);
-  CHECK(h == NULL && strstr(err, "no/such/dir/x.h5"), "message: %s", err);
-  f = rl_h5file_open("test_h5_run.xdmf", err, sizeof err);
-  CHECK(f == NULL && strstr(err, "not an HDF5 file"), "message: %s", err);
-  f = rl_h5file_open("no_such_file.h5", err, sizeof err);
-  CHECK(f == NULL && strstr(err, "no_such_file.h5"), "message: %s", err);
+  int create_failed = h == NULL && strstr(err, "no/such/dir/x.h5") && strstr(err, "(HDF5: ");
+  char err2[512], err3[512];
+  rl_h5file *f2 = rl_h5file_open("test_h5_run.xdmf", err2, sizeof err2);
+  rl_h5file *f3 = rl_h5file_open("no_such_file.h5", err3, sizeof err3);
+  fflush(stderr);
+  dup2(saved, 2);
+  close(saved);
+  CHECK(create_failed, "message: %s", err);
+  CHECK(f2 == NULL && strstr(err2, "not an HDF5 file"), "message: %s", err2);
+  CHECK(f3 == NULL && strstr(err3, "no_such_file.h5"), "message: %s", err3);
+  CHECK(ftell(quiet) == 0, "HDF5 printed %ld bytes to stderr", ftell(quiet));
+  fclose(quiet);
   run_free(&r);
   free(source);
 }
