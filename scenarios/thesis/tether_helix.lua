@@ -26,6 +26,18 @@ local spec = { [4] = { tau = math.pi / 2, radius = 0.38 }, [5] = { tau = math.pi
 local result = { id = "tether_helix", title = "Table 4.8, tethered rod started as a helix",
                  rows = {}, runs = {}, wall = 0 }
 local function row(...) result.rows[#result.rows + 1] = thesis.row(...) end
+
+-- The start itself: handedness of the Eq. 4.10 helix (sign of its torsion)
+-- and its discrete strains in the frames rodlab gives it, against Omega.
+do
+  local start = rodlab.rod { n = P.n, ds = P.ds, helix = { radius = 0.5, rise = 2.5 } }
+  local _, tau = helix.frenet(start:positions())
+  local _, _, om = analysis.strains(start:frames(), P.ds)
+  local mid = om[P.n // 2]
+  row("start", "torsion of the Eq. 4.10 helix (1/um; > 0 right-handed)", nil, tau[P.n // 2], "1/um", "none",
+    string.format("strains of the start (k1, k2, k3) = (%.4f, %.4f, %.4f) 1/um against Omega = (%g, 0, tau > 0)",
+      mid[1], mid[2], mid[3], P.k1))
+end
 for _, c in ipairs(cases) do
   local sp = spec[c]
   local r_pre = helix.to_rh(P.k1, sp.tau)
