@@ -323,7 +323,7 @@ static int count_of(const char *s, const char *what) {
   return n;
 }
 
-static void check_xdmf(const char *path) {
+static void check_xdmf(const char *path, const record *recs) {
   char *x = slurp(path);
   CHECK(x != NULL, "no XDMF sidecar %s", path);
   if (!x) return;
@@ -332,6 +332,12 @@ static void check_xdmf(const char *path) {
   CHECK(count_of(x, "test_h5_run.h5:/rod2/positions") == RECORDS, "positions of rod 2");
   CHECK(count_of(x, "TopologyType=\"Polyline\"") == 2 * RECORDS, "polylines");
   CHECK(count_of(x, "Name=\"velocity\"") == 2 * RECORDS, "velocities");
+  /* The last record selects its own time and its own slab of positions. */
+  char want[128];
+  snprintf(want, sizeof want, "<Time Value=\"%.17g\"/>", recs[RECORDS - 1].time);
+  CHECK(strstr(x, want) != NULL, "no %s", want);
+  snprintf(want, sizeof want, ">%d 0 0 1 1 1 1 %d 3<", RECORDS - 1, N2);
+  CHECK(count_of(x, want) == 2, "rod 2 slab of the last record: %s", want);
   free(x);
   if (system("command -v xmllint >/dev/null 2>&1") == 0) {
     char cmd[256];
@@ -392,7 +398,7 @@ static void test_round_trip(void) {
           strstr(err, "nope"), "message: %s", err);
     rl_h5file_close(f);
   }
-  check_xdmf("test_h5_run.xdmf");
+  check_xdmf("test_h5_run.xdmf", recs);
 
   /* An existing file is refused unless overwrite, and the message says how. */
   h = rl_h5_create(path, 0, r.sim, &meta, err, sizeof err);
