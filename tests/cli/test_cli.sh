@@ -145,5 +145,13 @@ LUA_PATH_5_4="$tmp/tools/?.lua;;" run broken
 check "a failing tool exits 1 with a traceback" \
   eval 'test "$status" -eq 1 && has err "broken.lua:1: tool failed" && has err "stack traceback:"'
 
+# The shipped tools are found on rodlab's own package.path.
+for tool in "$2"/lua/rodlab/cmd/*.lua; do
+  [ -e "$tool" ] || continue
+  name=$(basename "$tool" .lua)
+  run "$name" --help
+  check "the shipped tool '$name' is dispatched" eval '! has err "unknown command"'
+done
+
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]
