@@ -8,7 +8,8 @@
 -- L = M ds), tau = 0.9010, 0.9745, 5.7188 um^-1.
 -- Parameters: n = 150 nodes (n=250 for Fig. 4.10), ds = 0.1 um, dt = 1e-7 s,
 -- eps = 0.5 um, a = 3.5e-3 pN um^2, b = 0.8 pN, t_end = 0.01 s, samples and
--- output every 1000 steps. Reading 2 of thesis-simulations.md: both stable
+-- output every 1000 steps; the buckle is located at the curvature maximum
+-- outside the last trim = 5 nodes (the free end's boundary layer). Reading 2 of thesis-simulations.md: both stable
 -- readings are run (readings=a,b): (a) mu = 8.9e-7 g um^-1 s^-1, S = 50 pN/um
 -- as printed; (b) mu = 8.9e-8, S ds = 5 pN/um (tether in the force density).
 -- S = 50 at mu = 8.9e-8 is unstable for forward Euler (see model.md).
@@ -17,7 +18,7 @@ local thesis = require("rodlab.thesis")
 local helix = require("rodlab.helix")
 local analysis = require("rodlab.analysis")
 
-local defaults = { t_end = 0.01, every = 1000, outdir = "runs" }
+local defaults = { t_end = 0.01, every = 1000, outdir = "runs", trim = 5 }
 for k, v in pairs(thesis.standard) do defaults[k] = v end
 defaults.n = 150
 local P = thesis.params(defaults)
@@ -55,8 +56,10 @@ for _, c in ipairs(cases) do
       row(label, "run", nil, nil, "", "none", "stopped: " .. r.error)
     else
       local s, kap = analysis.curvature(r.pos)
+      -- the buckle: the curvature maximum away from the free end's boundary
+      -- layer (the last `trim` nodes; curvature index i is node i + 1)
       local imax, kmax = 1, 0
-      for i = 1, #kap do if kap[i] > kmax then imax, kmax = i, kap[i] end end
+      for i = 1, #kap - P.trim do if kap[i] > kmax then imax, kmax = i, kap[i] end end
       r.buckle_node = imax + 1
       local e0 = r.data.total[1]
       local e2 = thesis.at(r.data, "total", 0.002)
@@ -70,7 +73,7 @@ for _, c in ipairs(cases) do
         row(label, "curvature peaks above 2 kappa (loops)", P.n == 250 and 5 or nil, loops, "", P.n == 250 and "exact" or "none",
           string.format("min distance between nodes >= 10 apart %.3g um", dmin))
       elseif c == 2 then
-        row(label, "node of maximum curvature (buckling)", P.n == 250 and 100 or nil, r.buckle_node, "",
+        row(label, "node of maximum curvature, last " .. P.trim .. " nodes excluded (buckling)", P.n == 250 and 100 or nil, r.buckle_node, "",
           P.n == 250 and "rel:0.2" or "none", P.n == 150 and "thesis: near the tether" or nil)
       else
         local fit = helix.fit(r.pos, 10)
