@@ -9,6 +9,9 @@
 #include "kernel/stokes.h"
 #include "step/sim.h"
 
+/* Largest n tested: `test_stokes_fast small` keeps it low, for valgrind. */
+static size_t max_n = (size_t)-1;
+
 /* Reproducible uniform numbers in [-1, 1). */
 static unsigned long long rng_state = 88172645463325252ULL;
 static double uniform(void) {
@@ -55,6 +58,7 @@ static void test_against_reference(void) {
   double worst = 0;
   for (size_t a = 0; a < sizeof sizes / sizeof *sizes; a++) {
     size_t n = sizes[a];
+    if (n > max_n) break;
     double *buf = malloc(21 * n * sizeof(double));
     double *x = buf, *g = x + 3 * n, *m = g + 3 * n, *u = m + 3 * n,
            *w = u + 3 * n, *ur = w + 3 * n, *wr = ur + 3 * n;
@@ -88,6 +92,7 @@ static void test_thread_counts(void) {
   const size_t sizes[] = {3, 100, 257, 1000};
   for (size_t a = 0; a < sizeof sizes / sizeof *sizes; a++) {
     size_t n = sizes[a];
+    if (n > max_n) break;
     double *buf = malloc(21 * n * sizeof(double));
     double *x = buf, *g = x + 3 * n, *m = g + 3 * n, *u1 = m + 3 * n,
            *w1 = u1 + 3 * n, *u = w1 + 3 * n, *w = u + 3 * n;
@@ -140,7 +145,8 @@ static void test_sim_threads(void) {
   rl_rod_free(c);
 }
 
-int main(void) {
+int main(int argc, char **argv) {
+  if (argc > 1 && strcmp(argv[1], "small") == 0) max_n = 100;
   test_against_reference();
   test_thread_counts();
   test_sim_threads();
