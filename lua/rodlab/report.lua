@@ -108,6 +108,7 @@ end
 
 -- Fig. 4.2/4.3: energy per third and end share over a relaxation to 1e-4 fJ.
 local function relax_series(figdir)
+  -- (report.relax_series: also usable alone)
   local P = {}
   for k, v in pairs(thesis.standard) do P[k] = v end
   local rod = rodlab.rod { n = P.n, ds = P.ds }
@@ -125,21 +126,30 @@ local function relax_series(figdir)
     return s:energy().total <= 1e-4
   end, check_every = 100, steps = 200000 }
   local wall = thesis.now() - t0
-  local function fig(name, ylabel, cols, titles, log)
+  -- curves: { column, title, style }
+  local function fig(name, ylabel, curves, log)
     for _, ext in ipairs { "png", "svg" } do
       local parts = {}
-      for i, c in ipairs(cols) do
-        parts[i] = string.format("$D using 1:%d with lines lw 2 title '%s'", c, titles[i])
+      for i, c in ipairs(curves) do
+        parts[i] = string.format("$D using 1:%d with lines %s title '%s'", c[1], c[3], c[2])
       end
       plot.gnuplot(figdir .. "/" .. name .. "." .. ext, { { name = "D", lines = lines } }, table.concat({
-        "set xlabel 'time t (s)'", "set ylabel '" .. ylabel .. "'", "set grid",
-        log and "set logscale y" or "", "plot " .. table.concat(parts, ", ") }, "\n"))
+        "set xlabel 'time t (s)'", "set ylabel '" .. ylabel .. "'", "set grid", "set key outside right",
+        log and "set logscale y\nset format y '10^{%L}'" or "", "plot " .. table.concat(parts, ", ") }, "\n"))
     end
   end
-  fig("fig4_2_thirds", "energy per third (fJ)", { 2, 3, 4, 5, 6, 7, 8, 9, 10 },
-    { "total, nodes 1-34", "total, middle", "total, top", "bend 1", "bend 2", "bend 3",
-      "twist 1", "twist 2", "twist 3" }, true)
-  fig("fig4_3_end_share", "share held by the two end segments", { 11, 12 }, { "bend", "twist" })
+  local size = (P.n - 1) // 3
+  local curves = {}
+  local colours = { "'#1b9e77'", "'#d95f02'", "'#7570b3'" }
+  for j = 1, 3 do
+    local seg = string.format("segments %d-%d", (j - 1) * size + 1, j == 3 and P.n - 1 or j * size)
+    curves[#curves + 1] = { 1 + j, "total, " .. seg, "lw 2 dt 1 lc rgb " .. colours[j] }
+    curves[#curves + 1] = { 4 + j, "bend, " .. seg, "lw 2 dt 2 lc rgb " .. colours[j] }
+    curves[#curves + 1] = { 7 + j, "twist, " .. seg, "lw 2 dt 3 lc rgb " .. colours[j] }
+  end
+  fig("fig4_2_thirds", "energy per third (fJ)", curves, true)
+  fig("fig4_3_end_share", "share held by the two end segments",
+    { { 11, "bend", "lw 2 dt 1" }, { 12, "twist", "lw 2 dt 2" } })
   return { steps = sim.steps, t = sim.t, wall = wall, fit = helix.fit(rod:positions()) }
 end
 
@@ -273,6 +283,8 @@ local function readings(R, a3)
   return table.concat(out, "\n")
 end
 
+report.relax_series = relax_series
+
 function report.run(opts)
   opts = opts or {}
   local mode = opts.mode or "full"
@@ -362,6 +374,8 @@ function report.run(opts)
     series.fit.rise, helix.to_rh(1, math.pi / 2)))
   p("")
   p("![energy per third](figures/fig4_2_thirds.png) ![end share](figures/fig4_3_end_share.png)")
+  p("")
+  p("(The first and last thirds' curves lie on top of each other: the free rod is symmetric end to end.)")
   p("")
   for _, f in ipairs(figs) do
     p(string.format("- %s: ![%s](figures/%s.png) ([svg](figures/%s.svg))", f.caption, f.name, f.name, f.name))
