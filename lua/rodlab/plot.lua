@@ -196,6 +196,27 @@ function plot.shape(file, out, opts)
     "\n"))
 end
 
+-- One energy component (opts.what, default "total") vs time for several
+-- files on one plot (Fig. 4.4: one curve per varied modulus); opts.labels
+-- names the curves (default the file names).
+function plot.compare(files, out, opts)
+  opts = opts or {}
+  local what = opts.what or "total"
+  local blocks, parts = {}, {}
+  for i, file in ipairs(files) do
+    local f = open(file)
+    local t, e = f:read("/time"), f:read("/energy/" .. what)
+    local lines = {}
+    for r = 1, #t do lines[r] = string.format("%.9g %.9g", t[r], e[r]) end
+    blocks[i] = { name = "C" .. i, lines = lines }
+    local label = opts.labels and opts.labels[i] or tostring(f:path()):match("([^/]*)$")
+    parts[i] = string.format("$C%d with lines lw 2 title '%s'", i, (label:gsub("_", "\\_")))
+  end
+  return gnuplot(out, blocks, table.concat({
+    "set xlabel 'time t (s)'", "set ylabel '" .. what .. " energy (fJ)'", "set grid",
+    opts.linear and "" or "set logscale y", "plot " .. table.concat(parts, ", ") }, "\n"))
+end
+
 plot.gnuplot = gnuplot
 
 plot.kinds = { energy = plot.energy, nodes = plot.nodes, waveform = plot.waveform,

@@ -17,7 +17,8 @@ local report = {}
 local function jobs(mode)
   local quick = mode == "quick"
   local J = {
-    { "table_4_3" }, { "table_4_4" }, { "table_4_5" }, { "table_4_6" },
+    { "table_4_3", { every = 100 } }, { "table_4_4", { every = 100 } }, { "table_4_5", { every = 100 } },
+    { "table_4_6", { every = 100 } },
     { "wave_free", { sims = "1,6,7", t_end = quick and 0.004 or 0.01, tag = "" }, key = "wave_mu8" },
     { "wave_free", { sims = "1,6,7", t_end = quick and 0.004 or 0.01, mu_base = 8.9e-7, tag = "_mu7" },
       key = "wave_mu7" },
@@ -167,6 +168,36 @@ local function figures(figdir, rundir)
     end
     made[#made + 1] = { name = name, caption = caption }
   end
+  -- Fig. 4.4: energy of each varied modulus, one plot per table and component
+  for _, tb in ipairs { { "table_4_3", { "1.5", "3.5", "5.5", "9.5", "11.5" }, "a1 = a2 = %s e-3", "bend" },
+                        { "table_4_4", { "1.5", "3.5", "5.5", "25.5", "27.5", "35.5", "37.5" }, "a3 = %s e-3", "twist" },
+                        { "table_4_5", { "0.4", "0.8", "1.2" }, "b1 = b2 = %s", "shear" },
+                        { "table_4_6", { "0.4", "0.8", "1.2" }, "b3 = %s", "stretch" } } do
+    for _, what in ipairs { "total", tb[4] } do
+      local files, labels = {}, {}
+      for _, v in ipairs(tb[2]) do
+        local path = rundir .. "/" .. tb[1] .. "_" .. v .. ".h5"
+        local fh = io.open(path, "r")
+        if fh then
+          fh:close()
+          files[#files + 1], labels[#labels + 1] = path, string.format(tb[3], v)
+        end
+      end
+      if #files > 0 then
+        local name = "fig4_4_" .. tb[1] .. "_" .. what
+        local ok, err = true, nil
+        for _, ext in ipairs { "png", "svg" } do
+          ok, err = pcall(plot.compare, files, figdir .. "/" .. name .. "." .. ext, { what = what, labels = labels })
+          if not ok then break end
+        end
+        if ok then
+          made[#made + 1] = { name = name, caption = "Fig. 4.4: " .. what .. " energy, " .. tb[1]:gsub("_", " ") }
+        else
+          io.stderr:write("report: figure " .. name .. ": " .. tostring(err) .. "\n")
+        end
+      end
+    end
+  end
   try("energy", "table_4_3_3.5", "fig4_2_energy", nil, "Section 4.1 standard case: energy split vs time (Fig. 4.2 a)")
   try("shape", "table_4_3_3.5", "fig4_1_shape", nil, "Section 4.1: shape at E <= 1e-2 fJ with velocities (Fig. 4.1)")
   try("curvature", "tether_straight_n150_case2_b", "fig4_7_case2", nil, "Case 2, reading (b): curvature along the rod at t_end (Fig. 4.7)")
@@ -180,6 +211,11 @@ local function figures(figdir, rundir)
   try("nodes", "wave_free_sim8", "fig4_20_sim8_z", { axis = "z" }, "Sim 8: z of nodes 1, 50, 100 vs time (Fig. 4.20)")
   try("shape", "wave_free_sim8", "fig4_20_sim8_shape", nil, "Sim 8: shape with velocities")
   try("energy", "wave_tethered_sim16_b", "fig4_27_sim16_energy", nil, "Sim 16, reading (b): energy vs time")
+  try("waveform", "wave_tethered_sim13_b", "fig4_24_sim13_b", { times = { 0.01 } }, "Sim 13, reading (b): shape at t = 0.01 s")
+  try("waveform", "wave_tethered_sim14_b", "fig4_25_sim14_b", { times = { 0.002, 0.1, 0.2 } }, "Sim 14, reading (b): shapes at t = 0.002, 0.1, 0.2 s")
+  try("waveform", "wave_tethered_sim14_a", "fig4_25_sim14_a", { times = { 0.002, 0.1, 0.2 } }, "Sim 14, reading (a): shapes at t = 0.002, 0.1, 0.2 s")
+  try("waveform", "wave_tethered_sim15_b", "fig4_26_sim15_b", { times = { 0.1 } }, "Sim 15, reading (b): shape at t = 0.1 s")
+  try("nodes", "wave_free_sim9", "fig4_19_sim9_z", { axis = "z" }, "Sim 9: z of nodes 1, 50, 100 vs time")
   try("shape", "curvature_only_free_k15", "fig4_12_k15_free", nil, "Curvature only, kappa1 = 15, free: shape (Fig. 4.12)")
   return made
 end
