@@ -392,6 +392,35 @@ function report.run(opts)
       p("")
     end
   end
+  -- Statements of the thesis that compare two runs.
+  local s8 = find(R.wave_rest, function(r) return r.sim == 8 end)
+  local cross = {}
+  local function late_mean(r)
+    local v, sum, n = r.data.total, 0, 0
+    for i = (#v + 1) // 2, #v do sum, n = sum + v[i], n + 1 end
+    return sum / n
+  end
+  for _, rd in ipairs { "a", "b" } do
+    local s13 = find(R.wave_teth, function(r) return r.sim == 13 and r.reading == rd end)
+    if s8 and s8.data and s13 and s13.data then
+      cross[#cross + 1] = thesis.row("Sim 13 (" .. rd .. ") / Sim 8", "ratio of mean energies over the second half of the run",
+        2, late_mean(s13) / late_mean(s8), "", "rel:0.3",
+        string.format("Sim 13 %.3g fJ over t <= %g s, Sim 8 %.3g fJ over t <= %g s; thesis: 'approximately twice'",
+          late_mean(s13), s13.t, late_mean(s8), s8.t))
+    end
+  end
+  if #cross > 0 then
+    p("## Comparisons between runs")
+    p("")
+    p("| case | quantity | thesis | ours | rel. diff | verdict | notes |")
+    p("|---|---|---|---|---|---|---|")
+    for _, row in ipairs(cross) do
+      local v, rd = verdict(row)
+      p(string.format("| %s | %s | %s | %s | %s | %s | %s |", row.label, row.quantity, fmt(row.thesis),
+        fmt(row.ours), rd, v, row.note or ""))
+    end
+    p("")
+  end
   if #skipped > 0 then
     p("## Not run in this report")
     p("")
