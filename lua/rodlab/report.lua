@@ -225,7 +225,31 @@ local function find(result, pred)
   for _, r in ipairs(result.runs) do if pred(r) then return r end end
 end
 
--- The readings, settled from the runs.
+-- Crossings of the stop level by the total energy of the Section 4.1 run
+-- with twist modulus a3, over `steps` steps, and the completed steps at the
+-- first one: a non-monotone energy would make a different count.
+local function crossings(a3, level, steps)
+  local rod = rodlab.rod { n = 100, ds = 0.1 }
+  rod:moduli { a1 = 3.5e-3, a2 = 3.5e-3, a3 = a3, b1 = 0.8, b2 = 0.8, b3 = 0.8 }
+  rod:intrinsic { 1, 0, math.pi / 2 }
+  local sim = rodlab.sim { rods = { rod }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+  local n, first, below = 0, nil, false
+  sim:run { steps = steps, stop = function(x)
+    local b = x:energy().total <= level
+    if b ~= below then n, below = n + 1, b; first = first or x.steps end
+    return false
+  end }
+  return n, first
+end
+
+-- log-distance of a value to a target (nil-safe)
+local function logdist(v, want)
+  if not v or not want or v <= 0 or want <= 0 then return math.huge end
+  return math.abs(math.log(v / want))
+end
+
+-- The readings, settled from the runs: each paragraph states the numbers and
+-- draws the conclusion the numbers give.
 local function readings(R, a3)
   local out = {}
   local function p(s) out[#out + 1] = s end
@@ -238,84 +262,117 @@ local function readings(R, a3)
       if row.ours == row.thesis then exact = exact + 1 end
     end
   end
-  p(string.format("At mu = 8.9e-8 g/(um s), %d of the %d rows of Tables 4.3-4.6 come out step-exact as completed steps + 1 " ..
-    "(standard case: %d completed, printed %d).", exact, n, t43.runs[2].steps, t43.rows[2].thesis))
+  p(string.format("Free relaxation: at mu = 8.9e-8 g/(um s), %d of the %d rows of Tables 4.3-4.6 come out " ..
+    "step-exact as completed steps + 1 (standard case: %d completed, printed %d).", exact, n,
+    t43.runs[2].steps, t43.rows[2].thesis))
   local m8, m7 = R.wave_mu8, R.wave_mu7
   if m8 and m7 then
-    p(" The wave runs under each base viscosity (Sim 6 = base x 100, Sim 7 = base / 10):\n")
-    p("| sim | thesis v (um/s) | v at base 8.9e-8 | v at base 8.9e-7 | x amplitude node 1 / node 100 at 8.9e-8 (um) | same at 8.9e-7 | E max 8.9e-8 / 8.9e-7 (fJ) |")
+    p(" Waves, run under each base viscosity (Sim 6 = base x 100, Sim 7 = base / 10):\n")
+    p("| sim | thesis v (um/s) | v at base 8.9e-8 | v at base 8.9e-7 | x amplitude node 1 / node 100, base 8.9e-8 (um) | same, base 8.9e-7 | E max 8.9e-8 / 8.9e-7 (fJ) |")
     p("|---|---|---|---|---|---|---|")
-    local score = { 0, 0 }
+    local closer, unstable = { 0, 0 }, {}
     for _, s in ipairs { 1, 6, 7 } do
       local a = find(m8, function(r) return r.sim == s end)
       local b = find(m7, function(r) return r.sim == s end)
       local row = find({ runs = m8.rows }, function(r) return r.quantity:match("speed") and r.label:match("^Sim " .. s .. " ") end)
       local want = row and row.thesis
-      local va, vb = a and a.v, b and b.v
-      if want and va and vb then
-        local da, db = math.abs(math.log(va / want)), math.abs(math.log(vb / want))
-        if da < db then score[1] = score[1] + 1 else score[2] = score[2] + 1 end
+      local va, vb = a and not a.error and a.v, b and not b.error and b.v
+      if va and vb then
+        if logdist(va, want) < logdist(vb, want) then closer[1] = closer[1] + 1 else closer[2] = closer[2] + 1 end
+      end
+      for _, r in ipairs { a or false, b or false } do
+        if r and r.error then unstable[#unstable + 1] = string.format("Sim %d at mu = %g", s, r.mu) end
       end
       local function amp(r)
         if not r then return "-" end
-        if r.error then return "stopped: " .. tostring(r.error):gsub("\n", " "):sub(1, 120) end
+        if r.error then return "unstable" end
         return fmt(r.amp and r.amp[1]) .. " / " .. fmt(r.amp and r.amp[3])
       end
-      p(string.format("| %d | %s | %s | %s | %s | %s | %s / %s |", s, fmt(want), fmt(va), fmt(vb),
+      p(string.format("| %d | %s | %s | %s | %s | %s | %s / %s |", s, fmt(want), fmt(va or nil), fmt(vb or nil),
         amp(a), amp(b), fmt(a and a.emax), fmt(b and b.emax)))
     end
-    p(string.format("\nBy the log-distance of the speeds to the printed ones, base 8.9e-8 is closer in %d of 3 sims, " ..
-      "8.9e-7 in %d. The thesis text gives Sim 1 end-node amplitudes near 0.04 um and energy near 1.4e-4 fJ; " ..
-      "compare the amplitude and energy columns.", score[1], score[2]))
+    local s1a = find(m8, function(r) return r.sim == 1 end)
+    local s1b = find(m7, function(r) return r.sim == 1 end)
+    p("")
+    p(string.format("Speeds: base 8.9e-8 is closer (log distance) to the printed speed in %d sim(s), base 8.9e-7 in %d.",
+      closer[1], closer[2]))
+    if #unstable > 0 then
+      p(" Unstable for forward Euler at dt = 1e-7 s (stopped by the blow-up check): " .. table.concat(unstable, ", ") .. ".")
+    end
+    if s1a and s1b and s1a.amp and s1b.amp then
+      local amp_pick = logdist(s1a.amp[1], 0.04) < logdist(s1b.amp[1], 0.04) and "8.9e-8" or "8.9e-7"
+      p(string.format(" The thesis text gives Sim 1 end-node amplitudes near 0.04 um: node 1 reaches %s um at 8.9e-8 and " ..
+        "%s um at 8.9e-7, which favours %s.", fmt(s1a.amp[1]), fmt(s1b.amp[1]), amp_pick))
+    end
+    p(" Speeds depend on the unprinted measurement window (reading 4), amplitudes do not; where the two " ..
+      "disagree the amplitude is the firmer evidence.")
   end
   p("\n### Reading 2: the tether\n")
-  local c3a = find(R.tether150, function(r) return r.case == 3 and r.reading == "a" end)
-  local c3b = find(R.tether150, function(r) return r.case == 3 and r.reading == "b" end)
-  for _, r in ipairs { c3a or false, c3b or false } do
-    if r and r.data then
+  local best, bestd = nil, math.huge
+  for _, rd in ipairs { "a", "b" } do
+    local r = find(R.tether150, function(x) return x.case == 3 and x.reading == rd end)
+    if r and r.data and not r.error then
       local e1 = thesis.at(r.data, "total", 0.0015)
       local e2 = thesis.at(r.data, "total", 0.002)
+      local change = (e2 - e1) / e1
       p(string.format("Case 3, reading (%s) (%s): E(0) = %s fJ, E(0.0015 s) = %s, E(0.002 s) = %s " ..
-        "(change over the last 0.5 ms: %+.1f%%), E(%g s) = %s.", r.reading, thesis.readings[r.reading].note,
-        fmt(r.data.total[1]), fmt(e1), fmt(e2), 100 * (e2 - e1) / e1, r.t, fmt(r.energy.total)))
+        "(change over that last 0.5 ms: %+.1f%%); at t = %g s: %s fJ.", rd, thesis.readings[rd].note,
+        fmt(r.data.total[1]), fmt(e1), fmt(e2), 100 * change, r.t, fmt(r.energy.total)))
+      local d = logdist(e2, 0.15) + math.abs(change) * 10
+      if d < bestd then best, bestd = rd, d end
     end
   end
-  p(" The thesis: Case 3 'levels off at approximately 0.15 fJ in 0.002 s'. A tether of S = 50 at mu = 8.9e-8 is " ..
+  p(" The thesis: Case 3 'levels off at approximately 0.15 fJ in 0.002 s'. A tether S = 50 at mu = 8.9e-8 is " ..
     "unstable for forward Euler (dt S/(4 pi mu eps) = " ..
     string.format("%.2g", 1e-7 * 50 / (4 * math.pi * 8.9e-8 * 0.5)) .. " > 2), so it is not a candidate.")
+  if best then
+    p(string.format(" Closer to a levelled-off energy near 0.15 fJ at 0.002 s (log distance plus 10 x the late " ..
+      "relative change): reading (%s).", best))
+  end
   p("\n### Reading 3: (kappa, tau) of Sims 8-16\n")
   local kr, tr = helix.from_rh(0.5, 2.5)
   local kp, tp = helix.from_rp(0.5, 2.5)
+  local Tr, Tp = helix.period(tr, 2e4), helix.period(tp, 2e4)
   p(string.format("(0.5, 2.5) by Eq. 4.7-4.8 gives (kappa, tau) = (%.4f, %.4f) and Sim 8's period " ..
-    "2 pi/(tau sigma) = %.5g s; by Eq. 4.13, the (%.4f, %.4f) that Tables 4.11/4.14/4.15 print, it gives %.5g s. " ..
-    "The thesis prints 3.2239e-4 s.", kr, tr, helix.period(tr, 2e4), kp, tp, helix.period(tp, 2e4)))
+    "2 pi/(tau sigma) = %.5g s; by Eq. 4.13 (the (%.4f, %.4f) that Tables 4.11/4.14/4.15 print) %.5g s. " ..
+    "The thesis prints 3.2239e-4 s, which %s.", kr, tr, Tr, kp, tp, Tp,
+    math.abs(Tr - 3.2239e-4) < 5e-9 and "is Eq. 4.7-4.8's" or "matches neither"))
   local s8 = find(R.wave_rest, function(r) return r.sim == 8 end)
   local s8p = find(R.wave_rp, function(r) return r.sim == 8 end)
-  if s8 and s8p then
-    p(string.format(" Sim 8's speed: %s um/s (Eq. 4.7-4.8) and %s um/s (Eq. 4.13) against the printed 1442.2 (towards -z); " ..
-      "directions %s and %s.", fmt(s8.v), fmt(s8p.v), analysis.direction(s8.vel), analysis.direction(s8p.vel)))
+  if s8 and s8p and s8.v and s8p.v then
+    p(string.format(" Sim 8's speed: %s um/s towards %s with Eq. 4.7-4.8, %s um/s towards %s with Eq. 4.13; the " ..
+      "thesis prints 1442.2 um/s towards -z, closer to %s.", fmt(s8.v), analysis.direction(s8.vel), fmt(s8p.v),
+      analysis.direction(s8p.vel), logdist(s8.v, 1442.2) < logdist(s8p.v, 1442.2) and "Eq. 4.7-4.8" or "Eq. 4.13"))
   end
   p("\n### Table 4.4, a3 = 35.5e-3\n")
-  local r44 = R.table_4_4
   local steps = {}
-  for _, r in ipairs(r44.runs) do steps[r.value] = r.thesis_steps end
-  p(string.format("Ours: %s (completed + 1) between its neighbours %s (a3 = 27.5e-3) and %s (37.5e-3), " ..
-    "where the printed 2214 exceeds the printed 2071 of a3 = 37.5e-3 although the count grows with a3 above 25.5e-3. ",
-    fmt(steps[35.5]), fmt(steps[27.5]), fmt(steps[37.5])))
+  for _, r in ipairs(R.table_4_4.runs) do steps[r.value] = r.thesis_steps end
+  local lo, mid, hi = steps[27.5], steps[35.5], steps[37.5]
+  local printed = {}
+  for _, row in ipairs(R.table_4_4.rows) do printed[#printed + 1] = row end
+  local neighbours_ok = printed[5] and printed[7] and printed[5].ours == printed[5].thesis
+    and printed[7].ours == printed[7].thesis
+  local function between(x) return (x - lo) * (x - hi) <= 0 end
+  p(string.format("Ours: %s (completed + 1); its neighbours give %s (a3 = 27.5e-3) and %s (37.5e-3), %s. " ..
+    "Ours %s between them; the printed 2214 %s. ", fmt(mid), fmt(lo), fmt(hi),
+    neighbours_ok and "as printed" or "not both as printed",
+    between(mid) and "lies" or "does not lie", between(2214) and "does too" or "does not"))
   local found, ends = a3[1], a3[2]
   for _, e in ipairs(ends) do
-    p(string.format("Between a3 = %.4g e-3 and %.4g e-3 the count goes from %d to %d. ", e.lo * 1e3, e.hi * 1e3, e.slo, e.shi))
+    p(string.format("From a3 = %.4g e-3 to %.4g e-3 the count goes from %d to %d. ", e.lo * 1e3, e.hi * 1e3, e.slo, e.shi))
   end
   if #found > 0 then
     local list = {}
     for i, v in ipairs(found) do list[i] = string.format("%.4g e-3", v * 1e3) end
-    p("The count 2214 is reached at a3 = " .. table.concat(list, " or ") .. " pN um^2 (bisection over our runs). ")
+    p("A count of 2214 is reached at a3 = " .. table.concat(list, " or ") .. " pN um^2 (bisection over our runs). ")
   else
     p("No a3 in those ranges gives 2214. ")
   end
-  p("The energy falls monotonically through the criterion at a3 = 35.5e-3 (no recrossing), and every other " ..
-    "entry matches completed + 1, so this is not a counting convention: the printed entry belongs to another " ..
-    "parameter set or is a transcription error.")
+  local nx, first = crossings(35.5e-3, 1e-2, 2 * 2214)
+  p(string.format("Over %d steps at a3 = 35.5e-3 the energy crosses 1e-2 fJ %d time(s), first after %s completed steps, " ..
+    "so %s. With every other entry matching completed + 1, the printed 2214 is not a counting convention: it " ..
+    "belongs to another parameter set or is a transcription error.", 2 * 2214, nx, fmt(first),
+    nx == 1 and "no later recrossing could give a larger count" or "the energy recrosses the level"))
   return table.concat(out, "\n")
 end
 
