@@ -103,14 +103,16 @@ struct rl_stokes {
   size_t n, npad, bs, nb;
   double eps, mu;
   double *u, *w;
-  /* work = gen << 16 | nb << 8 | next task; tasks 0..nb-1 are the rows,
-     nb..2nb-1 the reduction blocks. A thread claims a task by CAS, and only
-     for the job it woke for: a late one never touches a newer job. */
+  rl_task_fn task_fn; /* a job of rl_stokes_parallel, or NULL for the sums */
+  void *task_ctx;
+  /* work = gen << 32 | ntasks << 16 | next task. The sums have 2 nb tasks:
+     the rows, then the reduction blocks. A thread claims a task by CAS, and
+     only for the job it woke for: a late one never touches a newer job. */
   alignas(ALIGN) _Atomic unsigned long long work;
   atomic_int quit;
   atomic_int sleeping;
   alignas(ALIGN) atomic_size_t rows_done;
-  alignas(ALIGN) atomic_size_t blocks_done;
+  alignas(ALIGN) atomic_size_t tasks_done;
 };
 
 /* The radial kernels, prescaled: H1, H2, D1/4, D2/4, and r Q/2 (model.md). */
@@ -212,35 +214,62 @@ static void reduce_block(const rl_stokes *s, size_t J) {
   }
 }
 
-#define WORK_GEN(w) ((unsigned)((w) >> 16))
-#define WORK_NB(w) ((size_t)((w) >> 8 & 0xff))
-#define WORK_TASK(w) ((size_t)((w)&0xff))
+#define WORK_GEN(w) ((unsigned)((w) >> 32))
+#define WORK_NTASKS(w) ((size_t)((w) >> 16 & 0xffff))
+#define WORK_TASK(w) ((size_t)((w)&0xffff))
+#define MAX_TASKS 0xffff
 
 /* Claim the next task of job gen; -1 when there is none left. */
 static long claim(rl_stokes *s, unsigned gen) {
   unsigned long long w = atomic_load_explicit(&s->work, memory_order_acquire);
-  while (WORK_GEN(w) == gen && WORK_TASK(w) < 2 * WORK_NB(w))
+  while (WORK_GEN(w) == gen && WORK_TASK(w) < WORK_NTASKS(w))
     if (atomic_compare_exchange_weak_explicit(&s->work, &w, w + 1, memory_order_acq_rel,
                                               memory_order_acquire))
       return (long)WORK_TASK(w);
   return -1;
 }
 
-/* One participant's share of job gen: rows, then (after all rows) blocks.
-   Rows go in order, so the first, longest ones go first. */
+/* Task t of the sums: a row (the first, longest ones go first), or after
+   all rows a reduction block. */
+static void stokes_task(rl_stokes *s, size_t t) {
+  if (t < s->nb) {
+    run_row(s, t);
+    atomic_fetch_add_explicit(&s->rows_done, 1, memory_order_release);
+  } else {
+    while (atomic_load_explicit(&s->rows_done, memory_order_acquire) < s->nb)
+      cpu_relax();
+    reduce_block(s, t - s->nb);
+  }
+}
+
+/* One participant's share of job gen. */
 static void run_job(rl_stokes *s, unsigned gen) {
   long t;
   while ((t = claim(s, gen)) >= 0) {
-    size_t task = (size_t)t;
-    if (task < s->nb) {
-      run_row(s, task);
-      atomic_fetch_add_explicit(&s->rows_done, 1, memory_order_release);
-    } else {
-      while (atomic_load_explicit(&s->rows_done, memory_order_acquire) < s->nb)
-        cpu_relax();
-      reduce_block(s, task - s->nb);
-      atomic_fetch_add_explicit(&s->blocks_done, 1, memory_order_release);
-    }
+    if (s->task_fn) s->task_fn(s->task_ctx, (size_t)t);
+    else stokes_task(s, (size_t)t);
+    atomic_fetch_add_explicit(&s->tasks_done, 1, memory_order_release);
+  }
+}
+
+/* Publish a job of ntasks tasks, take part in it, wait for the tasks others
+   claimed (an idle worker is not waited for). */
+static void run_tasks(rl_stokes *s, size_t ntasks) {
+  atomic_store_explicit(&s->rows_done, 0, memory_order_relaxed);
+  atomic_store_explicit(&s->tasks_done, 0, memory_order_relaxed);
+  unsigned gen = WORK_GEN(atomic_load_explicit(&s->work, memory_order_relaxed)) + 1;
+  /* seq_cst: pairs with sleeping in wait_job */
+  atomic_store(&s->work, (unsigned long long)gen << 32 | (unsigned long long)ntasks << 16);
+  if (s->nthreads > 1 && atomic_load(&s->sleeping) > 0) {
+    pthread_mutex_lock(&s->mtx);
+    pthread_cond_broadcast(&s->wake);
+    pthread_mutex_unlock(&s->mtx);
+  }
+  run_job(s, gen);
+  for (unsigned k = 1;
+       atomic_load_explicit(&s->tasks_done, memory_order_acquire) < ntasks; k++) {
+    cpu_relax();
+    if (k % 4096 == 0) sched_yield(); /* the claimant was descheduled */
   }
 }
 
@@ -325,7 +354,7 @@ rl_stokes *rl_stokes_new(size_t nmax) {
   atomic_init(&s->quit, 0);
   atomic_init(&s->sleeping, 0);
   atomic_init(&s->rows_done, 0);
-  atomic_init(&s->blocks_done, 0);
+  atomic_init(&s->tasks_done, 0);
   return s;
 }
 
@@ -379,22 +408,16 @@ int rl_stokes_eval(rl_stokes *s, size_t n, const double *x, const double *g,
   s->mu = mu;
   s->u = u;
   s->w = w;
-  atomic_store_explicit(&s->rows_done, 0, memory_order_relaxed);
-  atomic_store_explicit(&s->blocks_done, 0, memory_order_relaxed);
-  unsigned gen = WORK_GEN(atomic_load_explicit(&s->work, memory_order_relaxed)) + 1;
-  /* seq_cst: pairs with sleeping in wait_job */
-  atomic_store(&s->work, (unsigned long long)gen << 16 | s->nb << 8);
-  if (s->nthreads > 1 && atomic_load(&s->sleeping) > 0) {
-    pthread_mutex_lock(&s->mtx);
-    pthread_cond_broadcast(&s->wake);
-    pthread_mutex_unlock(&s->mtx);
-  }
-  run_job(s, gen);
-  /* Wait only for tasks others claimed; an idle worker is not waited for. */
-  for (unsigned k = 1;
-       atomic_load_explicit(&s->blocks_done, memory_order_acquire) < s->nb; k++) {
-    cpu_relax();
-    if (k % 4096 == 0) sched_yield(); /* the claimant was descheduled */
-  }
+  s->task_fn = NULL;
+  run_tasks(s, 2 * s->nb);
+  return 0;
+}
+
+int rl_stokes_parallel(rl_stokes *s, size_t ntasks, rl_task_fn fn, void *ctx) {
+  if (ntasks > MAX_TASKS) return -1;
+  if (ntasks == 0) return 0;
+  s->task_fn = fn;
+  s->task_ctx = ctx;
+  run_tasks(s, ntasks);
   return 0;
 }
