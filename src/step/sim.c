@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "kernel/stokes.h"
+#include "kernel/stokes_fast.h"
 
 #define RL_PI 3.14159265358979323846
 
@@ -24,6 +25,7 @@ struct rl_sim {
   double *x, *g, *m, *u, *w; /* 3 * nodes each */
   rl_energy *energy;         /* per rod, of the current state */
   rl_stokes *stokes;
+  size_t chunk;              /* nodes per task of the update, on the sums' threads */
   double t;
   long steps;
   int forces_valid, flow_valid;
@@ -54,6 +56,7 @@ rl_sim *rl_sim_new(const rl_sim_params *p, rl_rod *const *rods, size_t nrods) {
     sim->offset[i] = sim->nodes;
     sim->nodes += rl_rod_n(rods[i]);
   }
+  sim->chunk = sim->nodes / 1024 + 32; /* at most 1024 tasks */
   size_t sz = 3 * sim->nodes * sizeof(double);
   sim->x = malloc(sz);
   sim->g = malloc(sz);
@@ -196,6 +199,21 @@ static void explain_blowup(rl_sim *sim, const char *what) {
              worst_spring);
 }
 
+/* Forward Euler and Rodrigues for the nodes of one chunk (flat numbering). */
+static void update_chunk(void *ctx, size_t task) {
+  rl_sim *sim = ctx;
+  const double dt = sim->p.dt;
+  size_t a = task * sim->chunk, b = a + sim->chunk < sim->nodes ? a + sim->chunk : sim->nodes;
+  size_t i = 0;
+  for (size_t j = a; j < b; j++) {
+    while (i + 1 < sim->nrods && sim->offset[i + 1] <= j) i++;
+    size_t k = j - sim->offset[i];
+    double *x = rl_rod_positions_mut(sim->rods[i]) + 3 * k;
+    for (int c = 0; c < 3; c++) x[c] += dt * sim->u[3 * j + c];             /* Eq. 3.28 */
+    rl_frame_rotate(rl_rod_frames_mut(sim->rods[i]) + 9 * k, sim->w + 3 * j, dt); /* Eq. 3.30 */
+  }
+}
+
 int rl_sim_step(rl_sim *sim, long nsteps) {
   sim->err[0] = '\0';
   for (long s = 0; s < nsteps; s++) {
@@ -238,16 +256,8 @@ int rl_sim_step(rl_sim *sim, long nsteps) {
         }
       }
     }
-    for (size_t i = 0; i < sim->nrods; i++) {
-      rl_rod *rod = sim->rods[i];
-      double *x = rl_rod_positions_mut(rod), *d = rl_rod_frames_mut(rod);
-      const double *u = sim->u + 3 * sim->offset[i];
-      const double *w = sim->w + 3 * sim->offset[i];
-      for (size_t k = 0; k < rl_rod_n(rod); k++) {
-        for (int c = 0; c < 3; c++) x[3 * k + c] += dt * u[3 * k + c]; /* Eq. 3.28 */
-        rl_frame_rotate(d + 9 * k, w + 3 * k, dt);                     /* Eq. 3.30 */
-      }
-    }
+    rl_stokes_parallel(sim->stokes, (sim->nodes + sim->chunk - 1) / sim->chunk,
+                       update_chunk, sim);
     sim->steps++;
     sim->t = (double)sim->steps * dt;
     rl_sim_invalidate(sim);
