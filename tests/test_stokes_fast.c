@@ -7,6 +7,7 @@
 
 #include "check.h"
 #include "kernel/stokes.h"
+#include "kernel/stokes_fast.h"
 #include "step/sim.h"
 
 /* Largest n tested: `test_stokes_fast small` keeps it low, for valgrind. */
@@ -116,6 +117,30 @@ static void test_thread_counts(void) {
   }
 }
 
+static void count_task(void *ctx, size_t k) { ((int *)ctx)[k]++; }
+
+/* rl_stokes_parallel runs every task exactly once, on any thread count,
+   also between two sums. */
+static void test_parallel(void) {
+  enum { NTASK = 1000 };
+  static int hits[NTASK];
+  rl_stokes *s = rl_stokes_new(8);
+  double x[24] = {0}, u[24], w[24];
+  for (int t = 1; t <= 4 && s; t++) {
+    rl_stokes_set_threads(s, t);
+    for (size_t ntask = 0; ntask <= NTASK; ntask += 333) {
+      memset(hits, 0, sizeof hits);
+      CHECK(rl_stokes_parallel(s, ntask, count_task, hits) == 0, "parallel");
+      int ok = 1;
+      for (size_t k = 0; k < NTASK; k++) ok &= hits[k] == (k < ntask);
+      CHECK(ok, "%zu tasks on %d threads: each once", ntask, t);
+      CHECK(rl_stokes_eval(s, 8, x, x, x, 0.5, 1, u, w) == 0, "eval between");
+    }
+  }
+  CHECK(s && rl_stokes_parallel(s, 70000, count_task, hits) != 0, "too many tasks");
+  rl_stokes_free(s);
+}
+
 /* The thesis' standard relaxation (Table 4.3), stepped with t threads. */
 static rl_rod *run_sim(int threads, long steps) {
   rl_rod *rod = rl_rod_new_straight(100, 0.1, 0);
@@ -149,6 +174,7 @@ int main(int argc, char **argv) {
   if (argc > 1 && strcmp(argv[1], "small") == 0) max_n = 100;
   test_against_reference();
   test_thread_counts();
+  test_parallel();
   test_sim_threads();
   return check_report("test_stokes_fast");
 }
