@@ -31,6 +31,14 @@ static double now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* CPU time of this thread: the peak loops below are not slowed by being
+   descheduled on a shared machine. */
+static double cpu_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static int cmp_double(const void *a, const void *b) {
   double x = *(const double *)a, y = *(const double *)b;
   return (x > y) - (x < y);
@@ -214,7 +222,7 @@ done:
 /*
 ** Peak: 8 independent chains of AVX-512 FMAs on one core (flops/s), and one
 ** dependent chain, whose rate times the FMA latency (4 cycles on Zen 4/5)
-** gives the clock.
+** gives the clock. Timed in thread CPU time.
 */
 static void measure_peak(double *flops_per_s, double *clock_hz) {
 #if defined(__AVX512F__)
@@ -223,19 +231,19 @@ static void measure_peak(double *flops_per_s, double *clock_hz) {
   double t[5];
   for (int k = 0; k < 5; k++) {
     for (int j = 0; j < 8; j++) a[j] = _mm512_set1_pd(1.0 + j);
-    double t0 = now();
+    double t0 = cpu_now();
     for (long i = 0; i < iters; i++)
       for (int j = 0; j < 8; j++) a[j] = _mm512_fmadd_pd(a[j], b, c);
-    t[k] = now() - t0;
+    t[k] = cpu_now() - t0;
     volatile double sink = _mm512_reduce_add_pd(a[0]);
     (void)sink;
   }
   *flops_per_s = (double)iters * 8 * 16 / median(t, 5);
   for (int k = 0; k < 5; k++) {
     __m512d x = _mm512_set1_pd(1.0);
-    double t0 = now();
+    double t0 = cpu_now();
     for (long i = 0; i < iters; i++) x = _mm512_fmadd_pd(x, b, c);
-    t[k] = now() - t0;
+    t[k] = cpu_now() - t0;
     volatile double sink = _mm512_reduce_add_pd(x);
     (void)sink;
   }
