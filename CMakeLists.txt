@@ -28,19 +28,14 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
 find_library(READLINE_LIB readline REQUIRED)
 
-# Version and git revision, recorded in every output file.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  OUTPUT_VARIABLE RL_GIT_REV OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-execute_process(COMMAND git status --porcelain --untracked-files=no
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  OUTPUT_VARIABLE RL_GIT_DIRTY OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT RL_GIT_REV)
-  set(RL_GIT_REV "unknown")
-elseif(RL_GIT_DIRTY)
-  set(RL_GIT_REV "${RL_GIT_REV}-dirty")
-endif()
-configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/version.h @ONLY)
+# Version and git revision, recorded in every output file; the revision is
+# read at every build, not only at configure time.
+add_custom_target(rl_version
+  COMMAND ${CMAKE_COMMAND} -DSRC_DIR=${CMAKE_SOURCE_DIR}
+          -DDST=${CMAKE_BINARY_DIR}/generated/version.h
+          -DPROJECT_VERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/version.h
+  COMMENT "Recording the git revision")
 
 # The model: kernels, rod mechanics, stepping, output. No Lua.
 file(GLOB RL_CORE_SOURCES CONFIGURE_DEPENDS
@@ -48,6 +43,7 @@ file(GLOB RL_CORE_SOURCES CONFIGURE_DEPENDS
 add_library(rodlab_core STATIC ${RL_CORE_SOURCES})
 target_include_directories(rodlab_core PUBLIC src ${CMAKE_BINARY_DIR}/generated ${HDF5_INCLUDE_DIRS})
 target_link_libraries(rodlab_core PUBLIC ${HDF5_C_LIBRARIES} Threads::Threads m)
+add_dependencies(rodlab_core rl_version)
 
 # The Lua 5.4 binding: one file per object.
 file(GLOB RL_LUA_SOURCES CONFIGURE_DEPENDS src/lua/*.c)
