@@ -129,6 +129,27 @@ static double time_fast(const state *st, int threads, double target) {
   return median(t, NTIME);
 }
 
+static void empty_task(void *ctx, size_t k) { (void)ctx, (void)k; }
+
+/* Median seconds of one pool job of two empty tasks: the fixed cost of
+   sharing a step's work between threads. */
+static double time_pool(int threads) {
+  rl_stokes *s = rl_stokes_new(8);
+  if (!s || rl_stokes_set_threads(s, threads)) {
+    rl_stokes_free(s);
+    return NAN;
+  }
+  double t[NTIME];
+  const long reps = 20000;
+  for (int k = 0; k < NTIME; k++) {
+    double t0 = now();
+    for (long r = 0; r < reps; r++) rl_stokes_parallel(s, 2, empty_task, NULL);
+    t[k] = (now() - t0) / (double)reps;
+  }
+  rl_stokes_free(s);
+  return median(t, NTIME);
+}
+
 /*
 ** The baseline step: what sim.c does per step (forces, the sums, forward
 ** Euler and Rodrigues), with the plain reference loop for the sums.
@@ -266,6 +287,8 @@ int main(int argc, char **argv) {
          1e-9 * peak1, 1e-9 * clock, 2e-9 * peak1);
   printf("flops per pair: %d symmetric (both nodes), %d one-sided\n",
          RL_STOKES_FLOPS_SYM, RL_STOKES_FLOPS_ONE);
+  printf("pool job of two empty tasks: %.3f us on 1 thread, %.3f us on 2\n",
+         1e6 * time_pool(1), 1e6 * time_pool(2));
   printf("\nkernel: u and w at all M nodes; ns per pair = time / M^2\n");
   printf("%6s %12s %12s %12s %9s %9s %9s %8s %8s %8s\n", "M", "ref ns/pair",
          "1t ns/pair", "2t ns/pair", "ref us", "1t us", "2t us", "ref/2t",
