@@ -253,6 +253,18 @@ int rl_lua_check_args_used(lua_State *L) {
   return -1;
 }
 
+void rl_lua_warn_unread_args(lua_State *L) {
+  int warned = lua_getfield(L, LUA_REGISTRYINDEX, "rodlab.argswarned") != LUA_TNIL;
+  lua_pop(L, 1);
+  if (warned) return;
+  lua_pushboolean(L, 1);
+  lua_setfield(L, LUA_REGISTRYINDEX, "rodlab.argswarned");
+  if (rl_lua_check_args_used(L)) {
+    fprintf(stderr, "rodlab: warning: so far %s\n", lua_tostring(L, -1));
+    lua_pop(L, 1);
+  }
+}
+
 /* rodlab.arg(name [, default]): the command-line value of name=value. */
 static int l_arg(lua_State *L) {
   const char *name = luaL_checkstring(L, 1);

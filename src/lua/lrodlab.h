@@ -31,6 +31,10 @@ int rl_lua_set_args(lua_State *L, int n, char **pairs);
 /* After the script: 0, or -1 with a message on the stack naming each
    parameter given on the command line that the script never read. */
 int rl_lua_check_args_used(lua_State *L);
+/* Once per state, at the start of the first run: warn on stderr about
+   command-line parameters not read so far, so a misspelling shows before a
+   long run rather than only after it. */
+void rl_lua_warn_unread_args(lua_State *L);
 /* The scenario's path and source text, recorded in every output file. */
 void rl_lua_set_scenario(lua_State *L, const char *path, const char *source);
 

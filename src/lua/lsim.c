@@ -404,6 +404,7 @@ static int s_run(lua_State *L) {
   int overwrite = rl_opt_boolean(L, 2, fn, "overwrite", 0);
   c.progress = rl_opt_boolean(L, 2, fn, "progress", c.progress);
 
+  rl_lua_warn_unread_args(L);
   bind_rods(L, 1);
   rl_sim_invalidate(sim);
   run_out *o = lua_newuserdatauv(L, sizeof *o, 0);

@@ -119,6 +119,15 @@ run run params.lua sigam=1
 check "misspelled parameter exits 1" test "$status" -eq 1
 check "misspelled parameter is named" eval 'has err "rodlab:" && has err "sigam"'
 check "the script still ran before the check" has out "sigma=20000.0"
+cat >early.lua <<'EOF'
+local sim = rodlab.sim{ rods = { rodlab.rod{ n = 5, ds = 0.1 } }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+sim:run{ steps = 2 }
+print("ran to step " .. sim.steps)
+EOF
+run run early.lua sgima=2
+check "a parameter not read before the first run is warned about then" \
+  eval 'has err "warning: so far the script never read the parameter sgima" && has out "ran to step 2"'
+check "... and is still an error at the end" test "$status" -eq 1
 run run params.lua sigma
 check "malformed parameter exits 2" test "$status" -eq 2
 check "malformed parameter is named" has err "'sigma'"
