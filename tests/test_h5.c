@@ -219,6 +219,9 @@ static void check_attrs(rl_h5file *f, run *r, const char *source) {
   check_string_attr(f, "/", "stop_reason", "steps done");
   check_string_attr(f, "/params", "mu", "8.9e-8");
   check_string_attr(f, "/params", "label", "a \"quoted\" <label>");
+  size_t nparams = 0;
+  CHECK(rl_h5file_nattrs(f, "/params", &nparams, err, sizeof err) == 0 && nparams == 2,
+        "/params has %zu attributes", nparams);
   char *created = attr_string(f, "/", "created");
   CHECK(strlen(created) == 20 && created[10] == 'T' && created[19] == 'Z',
         "created = '%s'", created);
@@ -354,9 +357,10 @@ static void test_round_trip(void) {
   char *source = malloc(srclen + 1);
   for (size_t i = 0; i < srclen; i++) source[i] = "local r = rodlab.rod{n=10} -- <&>\"\n"[i % 34];
   source[srclen] = '\0';
-  const char *names[2] = {"mu", "label"}, *values[2] = {"8.9e-8", "a \"quoted\" <label>"};
+  const char *names[3] = {"mu", "label", "mu"},
+             *values[3] = {"1", "a \"quoted\" <label>", "8.9e-8"};
   const rl_h5_meta meta = {"scenarios/test.lua", source,
-                           "rodlab run scenarios/test.lua mu=8.9e-8", 2, names, values};
+                           "rodlab run scenarios/test.lua mu=8.9e-8", 3, names, values};
   run r;
   run_new(&r);
   CHECK(r.sim != NULL, "rl_sim_new failed");

@@ -216,8 +216,11 @@ static int write_sim_attrs(hid_t file, rl_sim *sim, const rl_h5_meta *meta) {
   hid_t g = H5Gcreate2(file, "params", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   if (g < 0) return -1;
   int rc = 0;
-  for (size_t i = 0; i < meta->nparams && rc == 0; i++)
+  for (size_t i = 0; i < meta->nparams && rc == 0; i++) {
+    /* a name given twice on the command line: the last value holds */
+    if (H5Aexists(g, meta->param_names[i]) > 0) H5Adelete(g, meta->param_names[i]);
     rc = attr_string(g, meta->param_names[i], meta->param_values[i]);
+  }
   H5Gclose(g);
   return rc;
 }
