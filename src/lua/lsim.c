@@ -205,19 +205,25 @@ static int s_threads(lua_State *L) {
 /* The output file of a run, closed by __close however the run ends. */
 typedef struct run_out {
   rl_h5 *h5;
+  rl_sim *sim;
 } run_out;
 
 #define RUN_OUT_MT "rodlab.runoutput"
 
+/* Record the reason and the sim's final step count, close. */
+static int finish_output(run_out *o, const char *why, char *err, size_t len) {
+  if (!o->h5) return 0;
+  rl_h5_set_final_step(o->h5, rl_sim_steps(o->sim));
+  int rc = rl_h5_close(o->h5, why, err, len);
+  o->h5 = NULL;
+  return rc;
+}
+
 static int out_close(lua_State *L) {
   run_out *o = luaL_checkudata(L, 1, RUN_OUT_MT);
-  if (o->h5) {
-    char err[256];
-    /* A run ended by an error: the error object says why. */
-    const char *why = lua_isstring(L, 2) ? lua_tostring(L, 2) : "error";
-    rl_h5_close(o->h5, why, err, sizeof err);
-    o->h5 = NULL;
-  }
+  char err[256];
+  /* A run ended by an error: the error object says why. */
+  finish_output(o, lua_isstring(L, 2) ? lua_tostring(L, 2) : "error", err, sizeof err);
   return 0;
 }
 
@@ -409,6 +415,7 @@ static int s_run(lua_State *L) {
   rl_sim_invalidate(sim);
   run_out *o = lua_newuserdatauv(L, sizeof *o, 0);
   o->h5 = NULL;
+  o->sim = sim;
   luaL_setmetatable(L, RUN_OUT_MT);
   int oidx = lua_gettop(L);
   lua_toclose(L, oidx);
@@ -465,21 +472,14 @@ static int s_run(lua_State *L) {
     }
     if (o->h5 && last_written != rl_sim_steps(sim) && rc != RL_ECALLBACK)
       rl_h5_append(o->h5, sim, err, sizeof err);
-    if (o->h5) {
-      rl_h5_close(o->h5, msg, err, sizeof err);
-      o->h5 = NULL;
-    }
+    finish_output(o, msg, err, sizeof err);
     return luaL_error(L, "%s: %s%s%s", fn, msg, output ? "; output kept in " : "",
                       output ? output : "");
   }
   if (o->h5) {
     if (last_written != rl_sim_steps(sim) && rl_h5_append(o->h5, sim, err, sizeof err))
       return luaL_error(L, "%s: output: %s", fn, err);
-    if (rl_h5_close(o->h5, why, err, sizeof err)) {
-      o->h5 = NULL;
-      return luaL_error(L, "%s: output: %s", fn, err);
-    }
-    o->h5 = NULL;
+    if (finish_output(o, why, err, sizeof err)) return luaL_error(L, "%s: output: %s", fn, err);
   }
   lua_pushstring(L, why);
   lua_createtable(L, 0, 3);

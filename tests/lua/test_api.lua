@@ -147,6 +147,7 @@ do
   local steps = f:read("/step")
   check(#steps >= 2 and steps[#steps] == ts2.steps, "records up to the last good step: " .. tostring(steps[#steps]))
   check(tostring(f:attrs("/").stop_reason):find("unstable", 1, true), "stop_reason names the blow-up")
+  check(f:attrs("/").final_step == ts2.steps, "final_step is the sim's: " .. tostring(f:attrs("/").final_step))
   local x = f:read("/rod1/positions")
   check(#x == #steps and #x[1] == 150, "positions readable")
 end
