@@ -2,6 +2,7 @@
 ** rodlab.sim: rods in one Stokes flow, stepped by forward Euler; sim:run
 ** with stopping criteria, HDF5 output and progress.
 */
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -102,7 +103,6 @@ static int sim_error(lua_State *L, rl_sim *sim, const char *fn, int rc) {
     lua_getfield(L, LUA_REGISTRYINDEX, RL_OMEGA_ERROR_KEY);
     return luaL_error(L, "%s: %s: %s", fn, rl_sim_error(sim), lua_tostring(L, -1));
   }
-  if (rc == RL_EINTERRUPT) return luaL_error(L, "%s: %s", fn, rl_sim_error(sim));
   return luaL_error(L, "%s: %s", fn, rl_sim_error(sim));
 }
 
@@ -428,19 +428,20 @@ static int s_run(lua_State *L) {
     if (rl_h5_append(o->h5, sim, err, sizeof err))
       return luaL_error(L, "%s: output: %s", fn, err);
   }
+  const int has_stop = c.stop_fn || !isnan(c.energy_below);
   double t0 = now_seconds(), last_shown = t0;
   const char *why = NULL;
   int rc = RL_OK;
   long last_written = rl_sim_steps(sim);
   for (;;) {
     long done = rl_sim_steps(sim) - start;
-    if (done % c.check_every == 0 && check_stop(L, sim, &c, &why)) break;
+    if (has_stop && done % c.check_every == 0 && check_stop(L, sim, &c, &why)) break;
     if (c.target >= 0 && rl_sim_steps(sim) >= c.target) {
       why = c.bound;
       break;
     }
     /* step to the next check, output or bound, whichever comes first */
-    long n = c.check_every - done % c.check_every;
+    long n = has_stop ? c.check_every - done % c.check_every : LONG_MAX;
     long to_out = c.every - rl_sim_steps(sim) % c.every;
     if (output && to_out < n) n = to_out;
     if (c.target >= 0 && c.target - rl_sim_steps(sim) < n) n = c.target - rl_sim_steps(sim);
