@@ -66,7 +66,8 @@ local function verdict(row)
     return rounded == tonumber(string.format("%." .. math.max(digits - 1, 0) .. "e", row.thesis))
       and "reproduced" or "differs", rds .. string.format(" (at the %d printed digits)", digits)
   end
-  local tol = tonumber(row.compare:match("^rel:(.*)$"))
+  local tol = tonumber(tostring(row.compare):match("^rel:(.*)$"))
+  if not tol then return "qualitative", rds end
   return math.abs(rd) <= tol and "reproduced" or "differs",
     rds .. string.format(" (tolerance %g%%)", 100 * tol)
 end
