@@ -440,8 +440,9 @@ function report.run(opts)
       for _, row in ipairs(res.rows) do
         local v, rd = verdict(row)
         if key == "table_4_4" and v == "differs" then
-          row.note = (row.note and row.note .. "; " or "") .. "see Readings, 'Table 4.4, a3 = 35.5e-3'"
+          row.why = "see Readings, 'Table 4.4, a3 = 35.5e-3'"
         end
+        if v == "differs" and row.why then v = "differs: " .. row.why end
         p(string.format("| %s | %s | %s | %s | %s | %s | %s |", row.label, row.quantity, fmt(row.thesis),
           fmt(row.ours), rd, v, row.note or ""))
       end
@@ -464,7 +465,7 @@ function report.run(opts)
       cross[#cross + 1] = thesis.row("Sim 13 (" .. rd .. ") / Sim 8", "ratio of mean energies over the second half of the run",
         2, late_mean(s13) / late_mean(s8), "", "rel:0.3",
         string.format("Sim 13 %.3g fJ over t <= %g s, Sim 8 %.3g fJ over t <= %g s; thesis: 'approximately twice'",
-          late_mean(s13), s13.t, late_mean(s8), s8.t))
+          late_mean(s13), s13.t, late_mean(s8), s8.t), "depends on the tether reading (Reading 2) and the run length")
     end
   end
   if #cross > 0 then
@@ -474,6 +475,7 @@ function report.run(opts)
     p("|---|---|---|---|---|---|---|")
     for _, row in ipairs(cross) do
       local v, rd = verdict(row)
+      if v == "differs" and row.why then v = "differs: " .. row.why end
       p(string.format("| %s | %s | %s | %s | %s | %s | %s |", row.label, row.quantity, fmt(row.thesis),
         fmt(row.ours), rd, v, row.note or ""))
     end

@@ -126,10 +126,11 @@ function thesis.path(outdir, name)
   return outdir .. "/" .. name .. ".h5"
 end
 
--- One row of the reproduction report.
-function thesis.row(label, quantity, theirs, ours, unit, how, note)
+-- One row of the reproduction report: how = "exact", "sig" (at the printed
+-- digits), "rel:tol" or "none"; why = the reason shown if it differs.
+function thesis.row(label, quantity, theirs, ours, unit, how, note, why)
   return { label = label, quantity = quantity, thesis = theirs, ours = ours, unit = unit,
-           compare = how, note = note }
+           compare = how, note = note, why = why }
 end
 
 -- Tables 4.3-4.6: a sweep of the Section 4.1 relaxation over one modulus

@@ -42,7 +42,7 @@ for _, c in ipairs(cases) do
   local sp = spec[c]
   local r_pre = helix.to_rh(P.k1, sp.tau)
   row("Case " .. c, "prescribed radius from Omega (Eq. 4.7-4.8), um", sp.radius, r_pre, "um", "rel:0.05",
-    "Table 4.8 prints radii that its own Omega does not give")
+    nil, "Table 4.8's radii do not follow from its own Omega by Eq. 4.7-4.8")
   for _, rd in ipairs(readings) do
     local R = thesis.readings[rd]
     local Q = {}
@@ -68,12 +68,14 @@ for _, c in ipairs(cases) do
       if c == 4 then
         row(label, "turns reached", 4.5, turns, "", "rel:0.1",
           string.format("initial turns %.2f; bend energy %.3g -> max %.3g -> %.3g fJ (thesis: rises, then falls)",
-            analysis.turns(thesis.initial_helix(P.n, P.ds, 0.5, 2.5)), b0, bmax, bend))
+            analysis.turns(thesis.initial_helix(P.n, P.ds, 0.5, 2.5)), b0, bmax, bend),
+          "turns about one mean axis; the Eq. 4.10 start has the opposite handedness to Omega (start row)")
       elseif c == 5 then
         row(label, "node of maximum curvature (thesis: buckles near the bottom)", nil, imax + 1, "", "none")
       else
         row(label, "curvature peaks above 2 kappa (thesis: three major loops)", 3, loops, "", "exact",
-          string.format("min distance between nodes >= 10 apart %.3g um", analysis.min_distance(r.pos, 10)))
+          string.format("min distance between nodes >= 10 apart %.3g um", analysis.min_distance(r.pos, 10)),
+          "loops counted as curvature peaks above 2 kappa, a proxy for the thesis' count by eye")
       end
     end
   end

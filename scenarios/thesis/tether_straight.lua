@@ -69,16 +69,20 @@ for _, c in ipairs(cases) do
         label, e0, e2, r.energy.total, kmax, r.buckle_node, loops, dmin, r.wall))
       if c == 3 then
         row(label, "total energy at t = 0.002 s, fJ (levels off)", 0.15, e2, "fJ", "rel:0.2",
-          string.format("E(0) = %.3g, E(t_end = %g s) = %.3g fJ", e0, r.t, r.energy.total))
+          string.format("E(0) = %.3g, E(t_end = %g s) = %.3g fJ", e0, r.t, r.energy.total),
+          "the tether reading decides it (see Reading 2)")
         row(label, "curvature peaks above 2 kappa (loops)", P.n == 250 and 5 or nil, loops, "", P.n == 250 and "exact" or "none",
-          string.format("min distance between nodes >= 10 apart %.3g um", dmin))
+          string.format("min distance between nodes >= 10 apart %.3g um", dmin),
+          "loops counted as curvature peaks above 2 kappa, a proxy for the thesis' count by eye")
       elseif c == 2 then
         row(label, "node of maximum curvature, last " .. P.trim .. " nodes excluded (buckling)", P.n == 250 and 100 or nil, r.buckle_node, "",
-          P.n == 250 and "rel:0.2" or "none", P.n == 150 and "thesis: near the tether" or nil)
+          P.n == 250 and "rel:0.2" or "none", P.n == 150 and "thesis: near the tether" or nil,
+          "the tether reading decides it (see Reading 2); see the curvature figure")
       else
         local fit = helix.fit(r.pos, 10)
         row(label, "achieved helix radius (stable helix), um", sp.rh[1], fit.radius, "um", "rel:0.1",
-          string.format("axial distance per turn %.3g um (target %g)", fit.rise, sp.rh[2]))
+          string.format("axial distance per turn %.3g um (target %g)", fit.rise, sp.rh[2]),
+          "shape at t_end, not yet relaxed under this reading")
       end
     end
   end

@@ -45,7 +45,8 @@ local spec = {
 }
 
 local result = { id = "wave_free" .. P.tag, title = "Sims 1-10, free rod, helical bending wave (mu_base = "
-                 .. P.mu_base .. ")", rows = {}, runs = {}, wall = 0 }
+                 .. P.mu_base .. ", (0.5, 2.5) by Eq. " .. P.rh_by .. ")", rows = {}, runs = {}, wall = 0 }
+local alt = P.rh_by ~= "4.7" and "the other reading of (0.5, 2.5), run to test reading 3" or nil
 local function row(...) result.rows[#result.rows + 1] = thesis.row(...) end
 for _, i in ipairs(sims) do
   local sp = spec[i]
@@ -61,7 +62,7 @@ for _, i in ipairs(sims) do
   local T = helix.period(tau, sigma)
   local name = string.format("wave_free_sim%d%s", i, P.tag)
   local label = string.format("Sim %d (mu = %g)", i, Q.mu)
-  row(label, "period T = 2 pi/(tau sigma), s", sp.T, T, "s", "sig")
+  row(label, "period T = 2 pi/(tau sigma), s", sp.T, T, "s", "sig", nil, alt)
   local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
   r.label, r.name, r.sim, r.period, r.mu = label, name, i, T, Q.mu
   result.wall = result.wall + r.wall
@@ -92,9 +93,10 @@ for _, i in ipairs(sims) do
       r.v = vt
       note = "run shorter than skip + one period: displacement/t_end only"
     end
-    row(label, "swimming speed of node 1, um/s", sp.v, r.v, "um/s", "rel:0.1", note)
+    row(label, "swimming speed of node 1, um/s", sp.v, r.v, "um/s", "rel:0.1", note,
+      alt or "the thesis prints no measurement window (reading 4) and the viscosity reading matters (Reading 1); see the notes")
     if sp.dir then
-      row(label, "direction of travel", sp.dir, analysis.direction(r.vel), "", "exact")
+      row(label, "direction of travel", sp.dir, analysis.direction(r.vel), "", "exact", nil, alt)
     end
     print(label .. ": v = " .. string.format("%.4g", r.v) .. " um/s; " .. note
       .. string.format("; %.1f s", r.wall))

@@ -56,8 +56,9 @@ for _, i in ipairs(sims) do
       local amp = analysis.amplitude(d.t, analysis.component(d.X[r.mid], 1))
       local note = string.format("t_end %g s; E end %.3g fJ, max %.3g; mid-node x amplitude %.3g um; node-1 drift %.3g um",
         r.t, r.energy.total, thesis.max(d.total), amp, math.sqrt(r.pos[1][1] ^ 2 + r.pos[1][2] ^ 2 + r.pos[1][3] ^ 2))
-      if sp.e then row(label, "total energy at t_end, fJ", sp.e, r.energy.total, "fJ", "rel:0.3", note) end
-      if sp.amp then row(label, "mid-node x amplitude, um", sp.amp, amp, "um", "rel:0.3") end
+      local why = "depends on the tether reading (Reading 2) and t_end"
+      if sp.e then row(label, "total energy at t_end, fJ", sp.e, r.energy.total, "fJ", "rel:0.3", note, why) end
+      if sp.amp then row(label, "mid-node x amplitude, um", sp.amp, amp, "um", "rel:0.3", nil, why) end
       if not sp.e and not sp.amp then row(label, "total energy at t_end, fJ", nil, r.energy.total, "fJ", "none", note) end
       print(label .. ": " .. note .. string.format("; %.1f s", r.wall))
     end

@@ -44,9 +44,11 @@ for _, i in ipairs(which) do
     local d = math.sqrt((X[#X][1] - X[1][1]) ^ 2 + (X[#X][2] - X[1][2]) ^ 2 + (X[#X][3] - X[1][3]) ^ 2)
     local emax = thesis.max(r.data.total)
     result.rows[#result.rows + 1] = thesis.row(label, "node-1 displacement / t_end, um/s", sp.v, d / r.t,
-      "um/s", "rel:0.2", string.format("over t_end = %g s", r.t))
+      "um/s", "rel:0.2", string.format("over t_end = %g s", r.t),
+      "the thesis does not print its run length (reading 4)")
     result.rows[#result.rows + 1] = thesis.row(label, "max energy, fJ", sp.emax, emax, "fJ", "rel:0.1",
-      string.format("1/2 a kappa^2 L = %.3g fJ", 0.5 * P.a1 * sp.wave[1] ^ 2 * (P.n - 1) * P.ds))
+      string.format("1/2 a kappa^2 L = %.3g fJ", 0.5 * P.a1 * sp.wave[1] ^ 2 * (P.n - 1) * P.ds),
+      "the thesis' value is not 1/2 a kappa^2 L of this kappa (see notes): it used another kappa")
     print(string.format("%s: v = %.4g um/s, max E = %.4g fJ, %.1f s", label, d / r.t, emax, r.wall))
   end
 end
