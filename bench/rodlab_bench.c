@@ -289,10 +289,10 @@ int main(int argc, char **argv) {
          RL_STOKES_FLOPS_SYM, RL_STOKES_FLOPS_ONE);
   printf("pool job of two empty tasks: %.3f us on 1 thread, %.3f us on 2\n",
          1e6 * time_pool(1), 1e6 * time_pool(2));
-  printf("\nkernel: u and w at all M nodes; ns per pair = time / M^2\n");
-  printf("%6s %12s %12s %12s %9s %9s %9s %8s %8s %8s\n", "M", "ref ns/pair",
-         "1t ns/pair", "2t ns/pair", "ref us", "1t us", "2t us", "ref/2t",
-         "2t scale", "GFLOP/s");
+  printf("\nkernel: u and w at all M nodes; ns per pair = time / M^2; 1t, 2t: threads\n");
+  printf("%6s %11s %10s %10s %9s %9s %9s %7s %7s %8s %8s\n", "M", "ref ns/pair",
+         "1t ns/pair", "2t ns/pair", "ref us", "1t us", "2t us", "ref/1t", "ref/2t",
+         "1t GF/s", "2t GF/s");
   for (size_t a = 0; a < nsizes; a++) {
     size_t n = sizes[a];
     state st;
@@ -303,21 +303,22 @@ int main(int argc, char **argv) {
     double tr = time_reference(&st, target);
     double t1 = time_fast(&st, 1, target), t2 = time_fast(&st, 2, target);
     double pairs = (double)n * (double)n;
-    printf("%6zu %12.3f %12.3f %12.3f %9.2f %9.2f %9.2f %8.1f %8.2f %8.1f\n", n,
+    printf("%6zu %11.3f %10.3f %10.3f %9.2f %9.2f %9.2f %7.1f %7.1f %8.1f %8.1f\n", n,
            1e9 * tr / pairs, 1e9 * t1 / pairs, 1e9 * t2 / pairs, 1e6 * tr, 1e6 * t1,
-           1e6 * t2, tr / t2, t1 / t2, 1e-9 * rl_stokes_flops(n) / t2);
+           1e6 * t2, tr / t1, tr / t2, 1e-9 * rl_stokes_flops(n) / t1,
+           1e-9 * rl_stokes_flops(n) / t2);
     free(st.x);
   }
   printf("\nfull step (forces, sums, update): straight rod, Omega = (1, 0, pi/2), "
          "mu %g, eps %g, dt %g\n", MU, EPS, DT);
-  printf("%6s %10s %10s %10s %8s %8s\n", "M", "ref us", "1t us", "2t us", "ref/2t",
-         "2t scale");
+  printf("%6s %10s %10s %10s %7s %7s %8s\n", "M", "ref us", "1t us", "2t us", "ref/1t",
+         "ref/2t", "2t scale");
   for (size_t a = 0; a < nsizes; a++) {
     size_t n = sizes[a];
     double tr = time_step(n, 0, target);
     double t1 = time_step(n, 1, target), t2 = time_step(n, 2, target);
-    printf("%6zu %10.2f %10.2f %10.2f %8.1f %8.2f\n", n, 1e6 * tr, 1e6 * t1,
-           1e6 * t2, tr / t2, t1 / t2);
+    printf("%6zu %10.2f %10.2f %10.2f %7.1f %7.1f %8.2f\n", n, 1e6 * tr, 1e6 * t1,
+           1e6 * t2, tr / t1, tr / t2, t1 / t2);
   }
   if (!quick) {
     printf("\nTable 4.3 standard case (M = 100) until E <= 1e-2 fJ:\n");
