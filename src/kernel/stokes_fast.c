@@ -66,6 +66,7 @@ static inline void cpu_relax(void) {}
 #define RL_8PI (8.0 * 3.14159265358979323846)
 #define ALIGN 64
 #define NBMAX 16            /* at most NBMAX row blocks */
+#define NRED 4              /* reduction tasks: few, each claim costs a cache miss */
 #define SPIN_NS 200000      /* an idle worker spins this long, then sleeps */
 
 enum { X, Y, Z, GX, GY, GZ, MX, MY, MZ, NFIELD };  /* SoA fields */
@@ -105,8 +106,8 @@ struct rl_stokes {
   double *u, *w;
   rl_task_fn task_fn; /* a job of rl_stokes_parallel, or NULL for the sums */
   void *task_ctx;
-  /* work = gen << 32 | ntasks << 16 | next task. The sums have 2 nb tasks:
-     the rows, then the reduction blocks. A thread claims a task by CAS, and
+  /* work = gen << 32 | ntasks << 16 | next task. The sums have nb + NRED
+     tasks: the rows, then the reductions. A thread claims a task by CAS, and
      only for the job it woke for: a late one never touches a newer job. */
   alignas(ALIGN) _Atomic unsigned long long work;
   atomic_int quit;
@@ -230,7 +231,7 @@ static long claim(rl_stokes *s, unsigned gen) {
 }
 
 /* Task t of the sums: a row (the first, longest ones go first), or after
-   all rows a reduction block. */
+   all rows the reduction of a range of blocks. */
 static void stokes_task(rl_stokes *s, size_t t) {
   if (t < s->nb) {
     run_row(s, t);
@@ -238,7 +239,8 @@ static void stokes_task(rl_stokes *s, size_t t) {
   } else {
     while (atomic_load_explicit(&s->rows_done, memory_order_acquire) < s->nb)
       cpu_relax();
-    reduce_block(s, t - s->nb);
+    const size_t r = t - s->nb, nred = s->nb < NRED ? s->nb : NRED;
+    for (size_t J = r * s->nb / nred; J < (r + 1) * s->nb / nred; J++) reduce_block(s, J);
   }
 }
 
@@ -409,7 +411,7 @@ int rl_stokes_eval(rl_stokes *s, size_t n, const double *x, const double *g,
   s->u = u;
   s->w = w;
   s->task_fn = NULL;
-  run_tasks(s, 2 * s->nb);
+  run_tasks(s, s->nb + (s->nb < NRED ? s->nb : NRED));
   return 0;
 }
 
