@@ -36,7 +36,8 @@ local result = { id = "wave_tethered", title = "Sims 11-16, tethered rod, helica
 local function row(...) result.rows[#result.rows + 1] = thesis.row(...) end
 for _, i in ipairs(sims) do
   local sp = spec[i]
-  row("Sim " .. i, "period T, s", sp.T, helix.period(sp.wave[2], sp.wave[3]), "s", "sig")
+  row("Sim " .. i, "period T, s", sp.T, helix.period(sp.wave[2], sp.wave[3]), "s", "sig", nil,
+    "the printed period is rounded the other way (Sim 9, same tau and sigma, prints 0.0064)")
   for _, rd in ipairs(readings) do
     local R = thesis.readings[rd]
     local Q = {}
