@@ -1,4 +1,4 @@
--- `rodlab report --quick` as a test: the quick subset runs (about 30 s on
+-- `rodlab report --quick` as a test: the quick subset runs (about 1-2 min on
 -- 2 cores), writes a report into this directory, and every Table 4.3-4.6
 -- row appears in it with a verdict.
 local report = require("rodlab.report")

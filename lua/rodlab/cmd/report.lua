@@ -1,7 +1,7 @@
 -- rodlab report [--quick | --long] [-o FILE.md] [--figures DIR] [--runs DIR]
 -- Runs the thesis scenarios and regenerates docs/REPRODUCTION.md and
 -- docs/figures/ (lua/rodlab/report.lua). --quick: the short runs CI can
--- afford (~1 min); default: all but the two 2e6-step runs (Sims 9, 14);
+-- afford (1-2 min); default: all but the two 2e6-step runs (Sims 9, 14);
 -- --long: those too. HDF5 files of the runs go to --runs (default runs/).
 local report = require("rodlab.report")
 local usage = "usage: rodlab report [--quick | --long] [-o FILE.md] [--figures DIR] [--runs DIR]"
