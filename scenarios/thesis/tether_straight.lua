@@ -78,7 +78,7 @@ for _, c in ipairs(cases) do
         row(label, "node of maximum curvature, last " .. P.trim .. " nodes excluded (buckling)", P.n == 250 and 100 or nil, r.buckle_node, "",
           P.n == 250 and "rel:0.2" or "none", P.n == 150 and "thesis: near the tether" or nil,
           r.buckle_node <= 1 + P.trim
-            and "the maximum is in the tethered end's boundary layer, no interior peak by t_end (see the curvature figure)"
+            and "the maximum is in the tethered end's boundary layer, no interior point is higher (see the curvature figure)"
             or "the tether reading decides it (see Reading 2); see the curvature figure")
       else
         local fit = helix.fit(r.pos, 10)
