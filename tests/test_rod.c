@@ -302,6 +302,21 @@ static void test_initial_shapes(void) {
               (p[5] - p[2]) * (p[5] - p[2]));
   }
   CHECK(fabs(L - 14.8907) < 5e-5, "helix length %.6f vs the thesis' 14.8907", L);
+  /* its strains are those of the (kappa, tau) of Eq. 4.7-4.8, bending +kappa
+     and, the printed helix being left-handed, twist -tau: with that Omega the
+     bend and twist energies nearly vanish, against 1/2 a kappa^2 L straight */
+  double kap = 4 * PI * PI * r / (4 * PI * PI * r * r + h * h), tau = 2 * PI * h / (4 * PI * PI * r * r + h * h);
+  double om[3] = {kap, 0, -tau}, g[450], m[450];
+  rl_energy e;
+  rl_rod_set_omega_const(hx, om);
+  rl_rod_forces(hx, 0, g, m, &e);
+  double straight = 0.5 * 3.5e-3 * kap * kap * 0.1 * (double)(n - 1);
+  CHECK(e.bend < 0.01 * straight, "helix start bend energy %g vs straight %g", e.bend, straight);
+  CHECK(e.twist < 0.01 * 0.5 * 3.5e-3 * tau * tau * 14.9, "helix start twist energy %g", e.twist);
+  om[2] = tau;
+  rl_rod_set_omega_const(hx, om);
+  rl_rod_forces(hx, 0, g, m, &e);
+  CHECK(e.twist > 0.5 * 3.5e-3 * tau * tau * 14.9, "right-handed twist is far from it: %g", e.twist);
   rl_rod_free(hx);
 }
 

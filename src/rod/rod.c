@@ -88,10 +88,12 @@ rl_rod *rl_rod_new_straight(size_t n, double ds, double xi) {
 
 /*
 ** Eq. 4.10: x = -r sin(2 pi k ds/S), y = r - r cos(2 pi k ds/S), z = h k ds/S
-** with S = sqrt((2 pi r)^2 + h^2). D3 is the forward-difference tangent; D2
-** the Frenet normal (sin phi, cos phi, 0) at the segment's mid angle, which is
-** exactly normal to that chord; D1 = D2 x D3. The last node copies its
-** neighbour's frame.
+** with S = sqrt((2 pi r)^2 + h^2). D3 is the forward-difference tangent. D2 is
+** minus the Frenet normal at the segment's mid angle (exactly normal to that
+** chord) and D1 = D2 x D3 the binormal, so the start's bending strain is
+** +kappa, as an intrinsic (kappa, 0, tau) expects. The last node copies its
+** neighbour's frame. As printed, Eq. 4.10 winds clockwise about +z: the
+** helix is left-handed (torsion -tau).
 */
 rl_rod *rl_rod_new_helix(size_t n, double ds, double r, double h) {
   if (!(r > 0) || !isfinite(r) || !isfinite(h)) return NULL;
@@ -111,7 +113,7 @@ rl_rod *rl_rod_new_helix(size_t n, double ds, double r, double h) {
     double t[3] = {x1[0] - x0[0], x1[1] - x0[1], x1[2] - x0[2]};
     double len = sqrt(dot3(t, t));
     double phim = 2 * RL_PI * ((double)k + 0.5) * ds / S;
-    double nrm[3] = {sin(phim), cos(phim), 0};
+    double nrm[3] = {-sin(phim), -cos(phim), 0};
     for (int c = 0; c < 3; c++) d[6 + c] = t[c] / len;
     /* Remove the round-off component along D3 before normalising. */
     double p = dot3(nrm, d + 6);
