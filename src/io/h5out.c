@@ -27,8 +27,9 @@ static const char *const energy_names[NCOMP] = {
 
 typedef struct rod_out {
   size_t n;
-  hid_t positions, frames, velocities;
+  hid_t positions, frames, velocities, segment_energy;
   hid_t energy[NCOMP];
+  double *eseg; /* scratch: n-1 segments x (bend, twist, shear, stretch) */
 } rod_out;
 
 struct rl_h5 {
@@ -296,12 +297,14 @@ static void close_ids(rl_h5 *h) {
     H5Dclose(r->positions);
     H5Dclose(r->frames);
     H5Dclose(r->velocities);
+    H5Dclose(r->segment_energy);
     for (int c = 0; c < NCOMP; c++) H5Dclose(r->energy[c]);
   }
 }
 
 /* Frees h; the datasets and the file must already be closed or invalid. */
 static void free_h5(rl_h5 *h) {
+  for (size_t i = 0; h->rods && i < h->nrods; i++) free(h->rods[i].eseg);
   free(h->rods);
   free(h->per_rod);
   free(h->path);
@@ -322,7 +325,7 @@ static void invalidate_ids(rl_h5 *h) {
   for (int c = 0; c < NCOMP; c++) h->energy[c] = -1;
   for (size_t i = 0; i < h->nrods; i++) {
     rod_out *r = &h->rods[i];
-    r->positions = r->frames = r->velocities = -1;
+    r->positions = r->frames = r->velocities = r->segment_energy = -1;
     for (int c = 0; c < NCOMP; c++) r->energy[c] = -1;
   }
 }
@@ -334,12 +337,15 @@ static int create_rod(rl_h5 *h, size_t i, const rl_rod *rod) {
   hid_t g = H5Gcreate2(h->file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   if (g < 0) return -1;
   r->n = rl_rod_n(rod);
-  const hsize_t vec[2] = {r->n, 3}, mat[3] = {r->n, 3, 3};
+  const hsize_t vec[2] = {r->n, 3}, mat[3] = {r->n, 3, 3}, seg[2] = {r->n - 1, 4};
   int rc = -1;
-  if (write_rod_attrs(g, rod) == 0 &&
+  r->eseg = malloc(4 * (r->n - 1) * sizeof *r->eseg);
+  if (r->eseg && write_rod_attrs(g, rod) == 0 &&
       (r->positions = series_create(g, "positions", H5T_IEEE_F64LE, 3, vec, "um")) >= 0 &&
       (r->frames = series_create(g, "frames", H5T_IEEE_F64LE, 4, mat, "1")) >= 0 &&
       (r->velocities = series_create(g, "velocities", H5T_IEEE_F64LE, 3, vec, "um/s")) >= 0 &&
+      (r->segment_energy =
+           series_create(g, "segment_energy", H5T_IEEE_F64LE, 3, seg, "fJ")) >= 0 &&
       energy_create(g, r->energy) == 0)
     rc = 0;
   H5Gclose(g);
@@ -429,23 +435,29 @@ int rl_h5_append(rl_h5 *h, rl_sim *sim, char *err, size_t errlen) {
     return -1;
   }
   const hsize_t rec = (hsize_t)h->records;
+  const double t = rl_sim_time(sim);
   for (size_t i = 0; i < h->nrods; i++) {
-    const rl_rod *rod = rl_sim_rod(sim, i);
+    rl_rod *rod = rl_sim_rod(sim, i);
     rod_out *r = &h->rods[i];
     if (rl_rod_n(rod) != r->n) {
       snprintf(err, errlen, "rod %zu has %zu nodes, '%s' was created for %zu",
                i + 1, rl_rod_n(rod), h->path, r->n);
       return -1;
     }
+    if (rl_rod_segment_energy(rod, t, r->eseg) != RL_OK) {
+      snprintf(err, errlen, "cannot write record %ld of '%s': Omega(s,t) of rod %zu failed",
+               h->records, h->path, i + 1);
+      return -1;
+    }
     if (series_append(r->positions, H5T_NATIVE_DOUBLE, rec, rl_rod_positions(rod)) < 0 ||
         series_append(r->frames, H5T_NATIVE_DOUBLE, rec, rl_rod_frames(rod)) < 0 ||
         series_append(r->velocities, H5T_NATIVE_DOUBLE, rec, u) < 0 ||
+        series_append(r->segment_energy, H5T_NATIVE_DOUBLE, rec, r->eseg) < 0 ||
         energy_append(r->energy, rec, &h->per_rod[i]) < 0)
       return fail(err, errlen, "cannot write record %ld of /rod%zu in '%s'",
                   h->records, i + 1, h->path);
     u += 3 * r->n;
   }
-  const double t = rl_sim_time(sim);
   const long long step = rl_sim_steps(sim);
   if (energy_append(h->energy, rec, &total) < 0 ||
       series_append(h->step, H5T_NATIVE_LLONG, rec, &step) < 0 ||

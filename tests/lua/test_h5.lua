@@ -115,6 +115,19 @@ do -- errors name the file and the object
     "refuses to overwrite: " .. tostring(msg))
 end
 
+do -- per-segment energies sum to the rod's elastic energy in every record
+  local seg, tot, tether = f:read("/rod1/segment_energy"), f:read("/rod1/energy/total"),
+    f:read("/rod1/energy/tether")
+  local worst = 0
+  for r = 1, #tot do
+    tot[r] = tot[r] - tether[r]
+    local sum = 0
+    for _, e in ipairs(seg[r]) do sum = sum + e[1] + e[2] + e[3] + e[4] end
+    worst = math.max(worst, math.abs(sum - tot[r]) / tot[r])
+  end
+  T.check(#seg == #tot and worst < 1e-12, "segment energies add up: worst relative error " .. worst)
+end
+
 f:close()
 f:close()
 T.check(tostring(f) == "rodlab.h5file: closed", "tostring after close: " .. tostring(f))
