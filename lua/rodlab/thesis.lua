@@ -20,12 +20,7 @@ thesis.readings = {
 }
 
 -- Wall clock in seconds (os.clock is CPU time, which counts both threads).
-function thesis.now()
-  local p = io.popen("date +%s.%N")
-  local s = p and p:read("l")
-  if p then p:close() end
-  return tonumber(s) or os.time()
-end
+thesis.now = rodlab.clock
 
 -- Parameters: each key of defaults, overridden by name=value on the command
 -- line (rodlab.arg, which insists on the default's type).

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "version.h"
 
@@ -315,9 +316,19 @@ void rl_lua_set_scenario(lua_State *L, const char *path, const char *source) {
 
 /* ---------- the module ---------- */
 
+/* rodlab.clock() -> wall-clock seconds (monotonic), for timing runs; os.clock
+   is CPU time summed over threads. */
+static int l_clock(lua_State *L) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  lua_pushnumber(L, (lua_Number)ts.tv_sec + 1e-9 * (lua_Number)ts.tv_nsec);
+  return 1;
+}
+
 static const luaL_Reg rodlab_funcs[] = {
   {"arg", l_arg},
   {"args", l_args},
+  {"clock", l_clock},
   {NULL, NULL}
 };
 

@@ -17,6 +17,8 @@ end
 
 check(require("rodlab") == rodlab, "require 'rodlab' is the global")
 check(type(rodlab.version) == "string", "rodlab.version")
+local c0 = rodlab.clock()
+check(type(c0) == "number" and rodlab.clock() >= c0, "rodlab.clock is monotonic")
 
 -- construction
 local rod = rodlab.rod{ n = 100, ds = 0.1 }
