@@ -6,6 +6,11 @@
 local report = require("rodlab.report")
 local usage = "usage: rodlab report [--quick | --long] [-o FILE.md] [--figures DIR] [--runs DIR]"
 local opts = {}
+-- A mistake on the command line: the message and the usage, exit status 2, no traceback.
+local function usage_error(msg)
+  io.stderr:write("rodlab: ", msg, "\n", usage, "\n")
+  os.exit(2)
+end
 local i = 1
 while i <= #arg do
   local a = arg[i]
@@ -15,7 +20,7 @@ while i <= #arg do
   elseif a == "--figures" then opts.figdir, i = arg[i + 1], i + 1
   elseif a == "--runs" then opts.rundir, i = arg[i + 1], i + 1
   elseif a == "-h" or a == "--help" then print(usage) return
-  else error("report: unknown argument '" .. a .. "'\n" .. usage, 0) end
+  else usage_error("report: unknown argument '" .. a .. "'") end
   i = i + 1
 end
 local out = report.run(opts)
