@@ -66,6 +66,9 @@ static inline void cpu_relax(void) {}
 #define RL_8PI (8.0 * 3.14159265358979323846)
 #define ALIGN 64
 #define NBMAX 16            /* at most NBMAX row blocks */
+#define BMIN 32             /* at least BMIN nodes a block: fewer partial sums
+                               to pass between cores (measured: 2 threads at
+                               M = 100 take 15 us with 32, 21 us with 8) */
 #define NRED 4              /* reduction tasks: few, each claim costs a cache miss */
 #define SPIN_NS 200000      /* an idle worker spins this long, then sleeps */
 
@@ -77,7 +80,8 @@ static size_t padded(size_t n) { return (n + VL - 1) / VL * VL; }
 
 static size_t block_size(size_t n) {
   size_t b = (n + NBMAX - 1) / NBMAX;
-  return (b + VL - 1) / VL * VL;
+  b = (b + VL - 1) / VL * VL;
+  return b < BMIN ? BMIN : b;
 }
 
 /*
