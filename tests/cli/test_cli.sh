@@ -1,26 +1,7 @@
 #!/bin/bash
 # The command line: help, version, parameters, and the messages and exit
 # statuses of bad input. $1 is the rodlab binary, $2 the source directory.
-set -u
-rodlab=$(realpath "$1")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-passed=0 failed=0
-
-# check NAME CONDITION...: one line per check.
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    echo "ok: $name"
-  else
-    failed=$((failed + 1))
-    echo "FAILED: $name"
-    echo "  stdout: $(head -c 600 "$tmp/out")"
-    echo "  stderr: $(head -c 600 "$tmp/err")"
-  fi
-}
+source "$(dirname "$0")/harness.bash"
 
 # run ARGS...: runs rodlab, keeping stdout, stderr and the exit status.
 run() {
@@ -28,7 +9,6 @@ run() {
   status=$?
 }
 
-has() { grep -qF -- "$2" "$tmp/$1"; }
 
 cd "$tmp"
 
@@ -162,5 +142,4 @@ for tool in "$2"/lua/rodlab/cmd/*.lua; do
   check "the shipped tool '$name' is dispatched" eval '! has err "unknown command"'
 done
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish_checks

@@ -2,25 +2,7 @@
 # The REPL driven through a pipe: expressions print their value, incomplete
 # statements continue, an error does not end the session, no prompts are
 # written. $1 is the rodlab binary, $2 the source directory.
-set -u
-rodlab=$(realpath "$1")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-passed=0 failed=0
-
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    echo "ok: $name"
-  else
-    failed=$((failed + 1))
-    echo "FAILED: $name"
-    echo "  stdout: $(head -c 600 "$tmp/out")"
-    echo "  stderr: $(head -c 600 "$tmp/err")"
-  fi
-}
+source "$(dirname "$0")/harness.bash"
 
 # input LINE...: the lines the next repl reads on its stdin.
 input() { printf '%s\n' "$@" >"$tmp/in"; }
@@ -31,7 +13,6 @@ repl() {
   status=${PIPESTATUS[1]}
 }
 
-has() { grep -qF -- "$2" "$tmp/$1"; }
 # line N TEXT: line N of stdout is exactly TEXT.
 line() { [ "$(sed -n "$1p" "$tmp/out")" = "$2" ]; }
 
@@ -89,5 +70,4 @@ input 'print("x")'
 repl repl
 check "'rodlab repl' reads the pipe too" eval 'test "$status" -eq 0 && line 1 x'
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish_checks

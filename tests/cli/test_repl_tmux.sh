@@ -4,32 +4,19 @@
 # during a command (a Lua loop and a long sim:step), history, Ctrl-D.
 # Skips when tmux is not installed. $1 is the rodlab binary, $2 the source
 # directory.
-set -u
-rodlab=$(realpath "$1")
 if ! command -v tmux >/dev/null; then
   echo "skipped: tmux not found (Debian package tmux)"
   echo "0 passed, 0 failed"
   exit 0
 fi
-tmp=$(mktemp -d)
+source "$(dirname "$0")/harness.bash"
 tm() { tmux -S "$tmp/socket" "$@"; }
-trap 'tm kill-server 2>/dev/null; rm -rf "$tmp"' EXIT
-passed=0 failed=0
+cleanup() { tm kill-server 2>/dev/null; }
 
 screen() { tm capture-pane -p -J -S -500 -t repl 2>/dev/null; }
-
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    echo "ok: $name"
-  else
-    failed=$((failed + 1))
-    echo "FAILED: $name"
-    echo "  screen:"
-    screen | tail -n 25 | sed 's/^/    /'
-  fi
+show_failure() {
+  echo "  screen:"
+  screen | tail -n 25 | sed 's/^/    /'
 }
 
 # shows TEXT: waits (at most 30 s) until the terminal shows TEXT.
@@ -122,5 +109,4 @@ for i in $(seq 300); do [ -e "$tmp/exit" ] && break; sleep 0.1; done
 check "Ctrl-D ends the REPL with exit status 0" grep -qx "exit status 0" "$tmp/exit"
 check "the history file keeps the lines" grep -qxF "print('history ' .. 'one')" "$tmp/home/.rodlab_history"
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish_checks

@@ -2,28 +2,9 @@
 # Ctrl-C (SIGINT) during `rodlab run`: the first one stops the script with a
 # message and exit status 130, leaving the output file readable; a second one
 # terminates. $1 is the rodlab binary, $2 the source directory.
-set -u
-rodlab=$(realpath "$1")
-tmp=$(mktemp -d)
+source "$(dirname "$0")/harness.bash"
 pid=
-trap '[ -n "$pid" ] && kill -KILL "$pid" 2>/dev/null; rm -rf "$tmp"' EXIT
-passed=0 failed=0
-
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    echo "ok: $name"
-  else
-    failed=$((failed + 1))
-    echo "FAILED: $name"
-    echo "  stdout: $(head -c 600 "$tmp/out")"
-    echo "  stderr: $(head -c 600 "$tmp/err")"
-  fi
-}
-
-has() { grep -qF -- "$2" "$tmp/$1"; }
+cleanup() { [ -n "$pid" ] && kill -KILL "$pid" 2>/dev/null; }
 
 # start SCRIPT: runs `rodlab run SCRIPT` in the background, waits (at most
 # 60 s) until the script has created $tmp/ready.
@@ -140,5 +121,4 @@ else
   check "the sim:step script started" false
 fi
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish_checks
