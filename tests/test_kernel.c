@@ -11,30 +11,6 @@
 
 #define PI 3.14159265358979323846
 
-/* u and w at an arbitrary point x from sources X[j] with g[j], m[j]. */
-static void field(const double *x, size_t n, const double *X, const double *g,
-                  const double *m, double eps, double mu, double *u, double *w) {
-  memset(u, 0, 3 * sizeof *u);
-  memset(w, 0, 3 * sizeof *w);
-  for (size_t j = 0; j < n; j++) {
-    const double *gj = g + 3 * j, *mj = m + 3 * j;
-    double r[3] = {x[0] - X[3 * j], x[1] - X[3 * j + 1], x[2] - X[3 * j + 2]};
-    double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    rl_kernel k;
-    rl_kernel_eval(r2, eps, &k);
-    double gr = gj[0] * r[0] + gj[1] * r[1] + gj[2] * r[2];
-    double mr = mj[0] * r[0] + mj[1] * r[1] + mj[2] * r[2];
-    double mxr[3] = {mj[1] * r[2] - mj[2] * r[1], mj[2] * r[0] - mj[0] * r[2],
-                     mj[0] * r[1] - mj[1] * r[0]};
-    double gxr[3] = {gj[1] * r[2] - gj[2] * r[1], gj[2] * r[0] - gj[0] * r[2],
-                     gj[0] * r[1] - gj[1] * r[0]};
-    for (int c = 0; c < 3; c++) {
-      u[c] += (gj[c] * k.h1 + gr * r[c] * k.h2 + 0.5 * mxr[c] * k.q) / mu;
-      w[c] += (0.5 * gxr[c] * k.q + 0.25 * mj[c] * k.d1 + 0.25 * mr * r[c] * k.d2) / mu;
-    }
-  }
-}
-
 static double rnd(void) { return 2.0 * rand() / RAND_MAX - 1.0; }
 
 static void test_identity_d1_d2_q(void) {
@@ -66,14 +42,14 @@ static void test_singular_limits(void) {
   double mxr[3] = {m[1] * r[2] - m[2] * r[1], m[2] * r[0] - m[0] * r[2], m[0] * r[1] - m[1] * r[0]};
   double gxr[3] = {g[1] * r[2] - g[2] * r[1], g[2] * r[0] - g[0] * r[2], g[0] * r[1] - g[1] * r[0]};
   double u[3], w[3];
-  field(x, 1, X, g, zero, eps, mu, u, w);
+  rl_stokes_at(x, 1, X, g, zero, eps, mu, u, w);
   for (int c = 0; c < 3; c++) {
     double stokeslet = (g[c] / rn + gr * r[c] / r3) / (8 * PI * mu);
     double rot = gxr[c] / (8 * PI * mu * r3); /* half the curl of the Stokeslet */
     CHECK(fabs(u[c] - stokeslet) < 1e-6 * fabs(stokeslet) + 1e-12, "stokeslet c=%d %g %g", c, u[c], stokeslet);
     CHECK(fabs(w[c] - rot) < 1e-6 * fabs(rot) + 1e-12, "rotlet of g c=%d %g %g", c, w[c], rot);
   }
-  field(x, 1, X, zero, m, eps, mu, u, w);
+  rl_stokes_at(x, 1, X, zero, m, eps, mu, u, w);
   for (int c = 0; c < 3; c++) {
     double rotlet = mxr[c] / (8 * PI * mu * r3);
     double dip = (-m[c] / r3 + 3 * mr * r[c] / (r3 * rn * rn)) / (16 * PI * mu);
@@ -102,12 +78,12 @@ static void test_curl_and_div(void) {
       memcpy(xm, x, sizeof xm);
       xp[b] += h;
       xm[b] -= h;
-      field(xp, NS, X, g, m, eps, mu, up, w);
-      field(xm, NS, X, g, m, eps, mu, um, w);
+      rl_stokes_at(xp, NS, X, g, m, eps, mu, up, w);
+      rl_stokes_at(xm, NS, X, g, m, eps, mu, um, w);
       for (int a = 0; a < 3; a++) J[a][b] = (up[a] - um[a]) / (2 * h);
     }
     double u[3], w[3];
-    field(x, NS, X, g, m, eps, mu, u, w);
+    rl_stokes_at(x, NS, X, g, m, eps, mu, u, w);
     double curl[3] = {J[2][1] - J[1][2], J[0][2] - J[2][0], J[1][0] - J[0][1]};
     double scale = fabs(J[0][0]) + fabs(J[1][1]) + fabs(J[2][2]) + fabs(curl[0]) +
                    fabs(curl[1]) + fabs(curl[2]);

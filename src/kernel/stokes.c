@@ -21,32 +21,36 @@ void rl_kernel_eval(double r2, double eps, rl_kernel *k) {
   k->d2 = (21.0 * e2 + 6.0 * r2) / (RL_8PI * R7);                   /* D2 */
 }
 
+void rl_stokes_at(const double x[3], size_t n, const double *X, const double *g,
+                  const double *m, double eps, double mu, double u[3], double w[3]) {
+  double ux = 0, uy = 0, uz = 0, wx = 0, wy = 0, wz = 0;
+  for (size_t j = 0; j < n; j++) {
+    const double *gj = g + 3 * j, *mj = m + 3 * j;
+    double r[3] = {x[0] - X[3 * j], x[1] - X[3 * j + 1], x[2] - X[3 * j + 2]};
+    double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    rl_kernel k;
+    rl_kernel_eval(r2, eps, &k);
+    double gr = gj[0] * r[0] + gj[1] * r[1] + gj[2] * r[2];
+    double mr = mj[0] * r[0] + mj[1] * r[1] + mj[2] * r[2];
+    double mxr[3] = {mj[1] * r[2] - mj[2] * r[1], mj[2] * r[0] - mj[0] * r[2],
+                     mj[0] * r[1] - mj[1] * r[0]};
+    double gxr[3] = {gj[1] * r[2] - gj[2] * r[1], gj[2] * r[0] - gj[0] * r[2],
+                     gj[0] * r[1] - gj[1] * r[0]};
+    /* mu u: Stokeslet + rotlet; mu w: rotlet of g + dipole of m */
+    ux += gj[0] * k.h1 + gr * r[0] * k.h2 + 0.5 * mxr[0] * k.q;
+    uy += gj[1] * k.h1 + gr * r[1] * k.h2 + 0.5 * mxr[1] * k.q;
+    uz += gj[2] * k.h1 + gr * r[2] * k.h2 + 0.5 * mxr[2] * k.q;
+    wx += 0.5 * gxr[0] * k.q + 0.25 * mj[0] * k.d1 + 0.25 * mr * r[0] * k.d2;
+    wy += 0.5 * gxr[1] * k.q + 0.25 * mj[1] * k.d1 + 0.25 * mr * r[1] * k.d2;
+    wz += 0.5 * gxr[2] * k.q + 0.25 * mj[2] * k.d1 + 0.25 * mr * r[2] * k.d2;
+  }
+  u[0] = ux / mu, u[1] = uy / mu, u[2] = uz / mu;
+  w[0] = wx / mu, w[1] = wy / mu, w[2] = wz / mu;
+}
+
 void rl_stokes_reference(size_t n, const double *x, const double *g,
                          const double *m, double eps, double mu,
                          double *u, double *w) {
-  for (size_t i = 0; i < n; i++) {
-    double ui[3] = {0, 0, 0}, wi[3] = {0, 0, 0};
-    for (size_t j = 0; j < n; j++) {
-      const double *gj = g + 3 * j, *mj = m + 3 * j;
-      double r[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1],
-                     x[3 * i + 2] - x[3 * j + 2]};
-      double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-      rl_kernel k;
-      rl_kernel_eval(r2, eps, &k);
-      double gr = gj[0] * r[0] + gj[1] * r[1] + gj[2] * r[2];
-      double mr = mj[0] * r[0] + mj[1] * r[1] + mj[2] * r[2];
-      double mxr[3] = {mj[1] * r[2] - mj[2] * r[1], mj[2] * r[0] - mj[0] * r[2],
-                       mj[0] * r[1] - mj[1] * r[0]};
-      double gxr[3] = {gj[1] * r[2] - gj[2] * r[1], gj[2] * r[0] - gj[0] * r[2],
-                       gj[0] * r[1] - gj[1] * r[0]};
-      for (int c = 0; c < 3; c++) {
-        ui[c] += gj[c] * k.h1 + gr * r[c] * k.h2 + 0.5 * mxr[c] * k.q;
-        wi[c] += 0.5 * gxr[c] * k.q + 0.25 * mj[c] * k.d1 + 0.25 * mr * r[c] * k.d2;
-      }
-    }
-    for (int c = 0; c < 3; c++) {
-      u[3 * i + c] = ui[c] / mu;
-      w[3 * i + c] = wi[c] / mu;
-    }
-  }
+  for (size_t i = 0; i < n; i++)
+    rl_stokes_at(x + 3 * i, n, x, g, m, eps, mu, u + 3 * i, w + 3 * i);
 }

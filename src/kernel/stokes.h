@@ -14,6 +14,10 @@ typedef struct rl_kernel {
 
 void rl_kernel_eval(double r2, double eps, rl_kernel *k);
 
+/* u and omega at an arbitrary point x from n sources X with g, m. */
+void rl_stokes_at(const double x[3], size_t n, const double *X, const double *g,
+                  const double *m, double eps, double mu, double u[3], double w[3]);
+
 /*
 ** u and omega at every node from all nodes, self term included:
 **   mu u(x) = sum_j g_j H1 + (g_j.r) r H2 + 1/2 (m_j x r) Q
