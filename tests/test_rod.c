@@ -320,6 +320,36 @@ static void test_initial_shapes(void) {
   rl_rod_free(hx);
 }
 
+/* D_{k+1/2} = sqrt(A_k) D_k: the turn from D_k to the half frame equals the
+   turn from the half frame to D_{k+1}, for turns up to nearly pi. */
+static void test_half_frame(void) {
+  for (int trial = 0; trial < 20; trial++) {
+    double x[6] = {0, 0, 0, 0, 0, 0.1}, d[18] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    double w0[3] = {rnd(), rnd(), rnd()}, w1[3] = {rnd(), rnd(), rnd()};
+    rl_frame_rotate(d, w0, 1.0);
+    memcpy(d + 9, d, 9 * sizeof *d);
+    double wn = sqrt(w1[0] * w1[0] + w1[1] * w1[1] + w1[2] * w1[2]);
+    rl_frame_rotate(d + 9, w1, (0.1 + 2.9 * trial / 19.0) / wn); /* turns 0.1 .. 3.0 rad */
+    rl_rod *rod = rl_rod_new_points(2, 0.1, x, d);
+    double dh[9], a1[3][3], a2[3][3], err = 0;
+    rl_rod_half_frame(rod, 0, dh);
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) {
+        a1[r][c] = a2[r][c] = 0;
+        for (int i = 0; i < 3; i++) {
+          a1[r][c] += dh[3 * i + r] * d[3 * i + c];
+          a2[r][c] += d[9 + 3 * i + r] * dh[3 * i + c];
+        }
+        err = fmax(err, fabs(a1[r][c] - a2[r][c]));
+      }
+    CHECK(err < 1e-13, "trial %d: half turns differ by %g", trial, err);
+    double tr = a1[0][0] + a1[1][1] + a1[2][2]; /* 1 + 2 cos(half angle) */
+    double half = acos(fmin(1, fmax(-1, (tr - 1) / 2)));
+    CHECK(fabs(2 * half - (0.1 + 2.9 * trial / 19.0)) < 1e-7, "trial %d: half angle %g", trial, half);
+    rl_rod_free(rod);
+  }
+}
+
 static void test_bad_input(void) {
   CHECK(rl_rod_new_straight(1, 0.1, 0) == NULL, "n = 1 refused");
   CHECK(rl_rod_new_straight(10, 0, 0) == NULL, "ds = 0 refused");
@@ -343,6 +373,7 @@ int main(void) {
   test_stress_free_helix();
   test_frames_stay_orthonormal();
   test_initial_shapes();
+  test_half_frame();
   test_bad_input();
   return check_report("test_rod");
 }
