@@ -22,6 +22,7 @@ struct rl_rod {
   void *omega_ctx;
   rl_tether *tethers;
   size_t ntethers;
+  double *quat;      /* n unit quaternions of the frames, scratch of forces() */
   double *seg_s;     /* n-1 arc lengths s_{k+1/2} */
   double *seg_omega; /* n-1 Omega triples of the current evaluation */
 };
@@ -44,9 +45,10 @@ static rl_rod *rod_alloc(size_t n, double ds) {
   rod->ds = ds;
   rod->x = malloc(3 * n * sizeof *rod->x);
   rod->d = malloc(9 * n * sizeof *rod->d);
+  rod->quat = malloc(4 * n * sizeof *rod->quat);
   rod->seg_s = malloc((n - 1) * sizeof *rod->seg_s);
   rod->seg_omega = malloc(3 * (n - 1) * sizeof *rod->seg_omega);
-  if (!rod->x || !rod->d || !rod->seg_s || !rod->seg_omega) {
+  if (!rod->x || !rod->d || !rod->quat || !rod->seg_s || !rod->seg_omega) {
     rl_rod_free(rod);
     return NULL;
   }
@@ -64,6 +66,7 @@ void rl_rod_free(rl_rod *rod) {
   free(rod->x);
   free(rod->d);
   free(rod->tethers);
+  free(rod->quat);
   free(rod->seg_s);
   free(rod->seg_omega);
   free(rod);
@@ -285,37 +288,35 @@ static void mat_to_quat(const double m[3][3], double q[4]) {
   }
 }
 
-/* v rotated by the unit quaternion q. */
-static void quat_rotate(const double q[4], const double v[3], double out[3]) {
-  double t[3], u[3];
-  cross3(q + 1, v, t);
-  for (int c = 0; c < 3; c++) t[c] *= 2;
-  cross3(q + 1, t, u);
-  for (int c = 0; c < 3; c++) out[c] = v[c] + q[0] * t[c] + u[c];
+/* The unit quaternion of a frame: the rotation with columns D1, D2, D3. */
+static void frame_quat(const double *d, double q[4]) {
+  double m[3][3];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) m[r][c] = d[3 * c + r];
+  mat_to_quat(m, q);
 }
 
 /*
 ** D^i_{k+1/2} = sqrt(A_k) D^i_k with A_k = sum_i D^i_{k+1} (D^i_k)^T, the
-** principal root: half the rotation angle about the same axis.
+** principal root: half the rotation angle about the same axis. In
+** quaternions, (q_k + q_{k+1}) / |q_k + q_{k+1}| with q_{k+1} taken in q_k's
+** hemisphere; dh gets its columns D1, D2, D3.
 */
-static void half_frame(const double *d0, const double *d1, double dh[9]) {
-  double a[3][3];
-  for (int r = 0; r < 3; r++)
-    for (int c = 0; c < 3; c++)
-      a[r][c] = d1[r] * d0[c] + d1[3 + r] * d0[3 + c] + d1[6 + r] * d0[6 + c];
-  double q[4];
-  mat_to_quat(a, q);
-  if (q[0] < 0)
-    for (int c = 0; c < 4; c++) q[c] = -q[c];
-  /* sqrt of (cos a/2, sin a/2 n) is (1 + cos a/2, sin a/2 n) normalised. */
-  q[0] += 1;
-  double nq = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  for (int c = 0; c < 4; c++) q[c] /= nq;
-  for (int i = 0; i < 3; i++) quat_rotate(q, d0 + 3 * i, dh + 3 * i);
+static void half_from_quats(const double *q0, const double *q1, double dh[9]) {
+  double sg = q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3] < 0 ? -1 : 1;
+  double w = q0[0] + sg * q1[0], x = q0[1] + sg * q1[1], y = q0[2] + sg * q1[2],
+         z = q0[3] + sg * q1[3];
+  double s2 = 2 / (w * w + x * x + y * y + z * z); /* 2 / |q|^2 normalises R(q) */
+  dh[0] = 1 - s2 * (y * y + z * z), dh[1] = s2 * (x * y + w * z), dh[2] = s2 * (x * z - w * y);
+  dh[3] = s2 * (x * y - w * z), dh[4] = 1 - s2 * (x * x + z * z), dh[5] = s2 * (y * z + w * x);
+  dh[6] = s2 * (x * z + w * y), dh[7] = s2 * (y * z - w * x), dh[8] = 1 - s2 * (x * x + y * y);
 }
 
 void rl_rod_half_frame(const rl_rod *rod, size_t k, double dh[9]) {
-  half_frame(rod->d + 9 * k, rod->d + 9 * (k + 1), dh);
+  double q0[4], q1[4];
+  frame_quat(rod->d + 9 * k, q0);
+  frame_quat(rod->d + 9 * (k + 1), q1);
+  half_from_quats(q0, q1, dh);
 }
 
 /* g, m and eseg may each be NULL. */
@@ -324,8 +325,9 @@ static int forces(rl_rod *rod, double t, double *g, double *m,
   int rc = fill_omega(rod, t);
   if (rc) return rc;
   const size_t n = rod->n;
-  const double ds = rod->ds;
+  const double ds = rod->ds, ids = 1 / ds;
   const double *a = rod->mod.a, *b = rod->mod.b;
+  for (size_t k = 0; k < n; k++) frame_quat(rod->d + 9 * k, rod->quat + 4 * k);
   double eb = 0, etw = 0, esh = 0, est = 0, eth = 0;
   if (g) memset(g, 0, 3 * n * sizeof *g);
   if (m) memset(m, 0, 3 * n * sizeof *m);
@@ -333,18 +335,16 @@ static int forces(rl_rod *rod, double t, double *g, double *m,
     const double *d0 = rod->d + 9 * k, *d1 = d0 + 9;
     const double *x0 = rod->x + 3 * k, *x1 = x0 + 3;
     double dh[9];
-    half_frame(d0, d1, dh);
+    half_from_quats(rod->quat + 4 * k, rod->quat + 4 * (k + 1), dh);
     const double *om = rod->seg_omega + 3 * k;
     double dx[3] = {x1[0] - x0[0], x1[1] - x0[1], x1[2] - x0[2]};
-    double gam[3], kap[3], dd[3];
-    for (int i = 0; i < 3; i++) gam[i] = dot3(dh + 3 * i, dx) / ds - (i == 2);
+    double gam[3], kap[3], dd[9];
+    for (int i = 0; i < 3; i++) gam[i] = dot3(dh + 3 * i, dx) * ids - (i == 2);
+    for (int c = 0; c < 9; c++) dd[c] = d1[c] - d0[c];
     /* kappa_1 from D2', kappa_2 from D3', kappa_3 from D1' (model.md). */
-    for (int c = 0; c < 3; c++) dd[c] = (d1[3 + c] - d0[3 + c]) / ds;
-    kap[0] = dot3(dd, dh + 6) - om[0];
-    for (int c = 0; c < 3; c++) dd[c] = (d1[6 + c] - d0[6 + c]) / ds;
-    kap[1] = dot3(dd, dh) - om[1];
-    for (int c = 0; c < 3; c++) dd[c] = (d1[c] - d0[c]) / ds;
-    kap[2] = dot3(dd, dh + 3) - om[2];
+    kap[0] = dot3(dd + 3, dh + 6) * ids - om[0];
+    kap[1] = dot3(dd + 6, dh) * ids - om[1];
+    kap[2] = dot3(dd, dh + 3) * ids - om[2];
     double F[3] = {0, 0, 0}, N[3] = {0, 0, 0};
     for (int i = 0; i < 3; i++) {
       double fi = b[i] * gam[i], ni = a[i] * kap[i];
