@@ -412,8 +412,8 @@ int rl_rod_segment_energy(rl_rod *rod, double t, double *eseg) {
 void rl_frame_rotate(double d[9], const double w[3], double dt) {
   double wn = sqrt(dot3(w, w));
   if (wn == 0) return;
-  double th = wn * dt;
-  double nx[3] = {w[0] / wn, w[1] / wn, w[2] / wn};
+  double th = wn * dt, iw = 1 / wn;
+  double nx[3] = {w[0] * iw, w[1] * iw, w[2] * iw};
   double c = cos(th), s = sin(th);
   for (int i = 0; i < 3; i++) {
     double *v = d + 3 * i, nv[3];
