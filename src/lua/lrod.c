@@ -310,7 +310,7 @@ static int r_frames(lua_State *L) {
   return 1;
 }
 
-static void push_energy(lua_State *L, const rl_energy *e) {
+void rl_lua_push_energy(lua_State *L, const rl_energy *e) {
   lua_createtable(L, 0, 6);
   lua_pushnumber(L, e->total);
   lua_setfield(L, -2, "total");
@@ -325,8 +325,6 @@ static void push_energy(lua_State *L, const rl_energy *e) {
   lua_pushnumber(L, e->tether);
   lua_setfield(L, -2, "tether");
 }
-
-void rl_lua_push_energy(lua_State *L, const rl_energy *e) { push_energy(L, e); }
 
 static void omega_failed(lua_State *L, const char *fn) {
   lua_getfield(L, LUA_REGISTRYINDEX, RL_OMEGA_ERROR_KEY);
@@ -343,7 +341,7 @@ static int r_energy(lua_State *L) {
   rl_energy e;
   r->L = L;
   if (rl_rod_forces(r->rod, t, gm, gm + 3 * n, &e)) omega_failed(L, "rod:energy");
-  push_energy(L, &e);
+  rl_lua_push_energy(L, &e);
   return 1;
 }
 
