@@ -12,7 +12,6 @@
 local thesis = require("rodlab.thesis")
 local defaults = { k1 = 1, k2 = 0, k3 = math.pi / 2, stop = 1e-2, max_steps = 200000,
                    every = 100, out = "default.h5" }
-for k, v in pairs(thesis.standard) do defaults[k] = v end
 local P = thesis.params(defaults)
 
 local r = thesis.relax(P, P.out)

@@ -111,8 +111,7 @@ end
 -- Fig. 4.2/4.3: energy per third and end share over a relaxation to 1e-4 fJ.
 local function relax_series(figdir)
   -- (report.relax_series: also usable alone)
-  local P = {}
-  for k, v in pairs(thesis.standard) do P[k] = v end
+  local P = thesis.standard
   local rod = rodlab.rod { n = P.n, ds = P.ds }
   rod:intrinsic { 1, 0, math.pi / 2 }
   local sim = rodlab.sim { rods = { rod }, mu = P.mu, eps = P.eps, dt = P.dt }

@@ -22,11 +22,15 @@ thesis.readings = {
 -- Wall clock in seconds (os.clock is CPU time, which counts both threads).
 thesis.now = rodlab.clock
 
--- Parameters: each key of defaults, overridden by name=value on the command
--- line (rodlab.arg, which insists on the default's type).
+-- Parameters: the standard set (Tables 4.1, 4.2) under the scenario's own
+-- defaults, each overridden by name=value on the command line (rodlab.arg,
+-- which insists on the default's type).
 function thesis.params(defaults)
+  local all = {}
+  for k, v in pairs(thesis.standard) do all[k] = v end
+  for k, v in pairs(defaults) do all[k] = v end
   local P = {}
-  for k, v in pairs(defaults) do P[k] = rodlab.arg(k, v) end
+  for k, v in pairs(all) do P[k] = rodlab.arg(k, v) end
   return P
 end
 
@@ -135,7 +139,6 @@ end
 function thesis.relax_sweep(spec)
   local defaults = { k1 = 1, k2 = 0, k3 = math.pi / 2, stop = 1e-2, max_steps = 200000,
                      every = 500, outdir = "runs" }
-  for k, v in pairs(thesis.standard) do defaults[k] = v end
   local P = thesis.params(defaults)
   local values = thesis.list("values", table.concat(spec.values, ","))
   local published = {}

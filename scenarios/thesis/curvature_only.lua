@@ -14,7 +14,6 @@ local thesis = require("rodlab.thesis")
 local analysis = require("rodlab.analysis")
 
 local defaults = { t_end = 0.002, every = 500, outdir = "runs", gap = 10, contact = 0.1 }
-for k, v in pairs(thesis.standard) do defaults[k] = v end
 local P = thesis.params(defaults)
 local kappas = thesis.list("kappas", "5,10,15,30,45")
 local ends = thesis.list("ends", "free,tethered")

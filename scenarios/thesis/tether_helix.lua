@@ -14,9 +14,7 @@ local thesis = require("rodlab.thesis")
 local helix = require("rodlab.helix")
 local analysis = require("rodlab.analysis")
 
-local defaults = { t_end = 0.01, every = 1000, outdir = "runs", k1 = 1.22 }
-for k, v in pairs(thesis.standard) do defaults[k] = v end
-defaults.n = 150
+local defaults = { t_end = 0.01, every = 1000, outdir = "runs", k1 = 1.22, n = 150 }
 local P = thesis.params(defaults)
 local cases = thesis.list("cases", "4,5,6")
 local readings = thesis.list("readings", "a,b")

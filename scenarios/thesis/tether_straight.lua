@@ -18,9 +18,7 @@ local thesis = require("rodlab.thesis")
 local helix = require("rodlab.helix")
 local analysis = require("rodlab.analysis")
 
-local defaults = { t_end = 0.01, every = 1000, outdir = "runs", trim = 5 }
-for k, v in pairs(thesis.standard) do defaults[k] = v end
-defaults.n = 150
+local defaults = { t_end = 0.01, every = 1000, outdir = "runs", trim = 5, n = 150 }
 local P = thesis.params(defaults)
 local cases = thesis.list("cases", "1,2,3")
 local readings = thesis.list("readings", "a,b")

@@ -22,7 +22,6 @@ local analysis = require("rodlab.analysis")
 
 local defaults = { t_end = 0.01, t_end9 = 0.2, every = 100, skip = 2, mu_base = 8.9e-8,
                    outdir = "runs", tag = "", rh_by = "4.7" }
-for k, v in pairs(thesis.standard) do defaults[k] = v end
 local P = thesis.params(defaults)
 local sims = thesis.list("sims", "1,2,3,4,5,6,7,8,9,10")
 

@@ -17,7 +17,6 @@ local helix = require("rodlab.helix")
 local analysis = require("rodlab.analysis")
 
 local defaults = { t_end = 0.01, t_end14 = 0.2, t_end15 = 0.1, every = 100, outdir = "runs" }
-for k, v in pairs(thesis.standard) do defaults[k] = v end
 local P = thesis.params(defaults)
 local sims = thesis.list("sims", "11,12,13,14,15,16")
 local readings = thesis.list("readings", "a,b")

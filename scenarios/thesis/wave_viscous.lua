@@ -13,9 +13,7 @@
 local thesis = require("rodlab.thesis")
 local helix = require("rodlab.helix")
 
-local defaults = { t_end = 0.02, every = 1000, outdir = "runs" }
-for k, v in pairs(thesis.standard) do defaults[k] = v end
-defaults.mu = 8.9e-5
+local defaults = { t_end = 0.02, every = 1000, outdir = "runs", mu = 8.9e-5 }
 local P = thesis.params(defaults)
 local which = thesis.list("rows", "1,2,3")
 local k1, t1 = helix.from_rp(1, 3)
