@@ -63,9 +63,10 @@ static const char *const helix_keys[] = {"radius", "rise", NULL};
 static rl_lrod *push_lrod(lua_State *L) {
   rl_lrod *r = lua_newuserdatauv(L, sizeof *r, 0);
   r->rod = NULL;
-  r->L = L;
+  r->caller = rl_lua_caller_of(L);
   r->omega_ref = LUA_NOREF;
   r->nsims = 0;
+  r->busy = 0;
   r->close_pending = 0;
   luaL_setmetatable(L, RL_ROD_MT);
   return r;
@@ -150,6 +151,35 @@ static int r_moduli(lua_State *L) {
   return 1;
 }
 
+static void rod_free(lua_State *L, rl_lrod *r) {
+  rl_rod_free(r->rod);
+  r->rod = NULL;
+  luaL_unref(L, LUA_REGISTRYINDEX, r->omega_ref);
+  r->omega_ref = LUA_NOREF;
+  r->close_pending = 0;
+}
+
+/* A close asked for while the rod was held or evaluated happens once neither is. */
+static void close_if_pending(lua_State *L, rl_lrod *r) {
+  if (r->close_pending && r->nsims == 0 && r->busy == 0) rod_free(L, r);
+}
+
+/*
+** An evaluation by one of the rod's own methods: its Omega runs in L, and a
+** close asked for meanwhile (by that Omega function) waits for the end. The
+** rod may be closed after end_eval.
+*/
+static lua_State *begin_eval(lua_State *L, rl_lrod *r) {
+  r->busy++;
+  return rl_lua_enter(L);
+}
+
+static void end_eval(lua_State *L, rl_lrod *r, lua_State *prev) {
+  rl_lua_leave(L, prev);
+  r->busy--;
+  close_if_pending(L, r);
+}
+
 /* Calls the Lua Omega for every segment; run under lua_pcall. */
 typedef struct omega_call {
   rl_lrod *r;
@@ -190,7 +220,8 @@ static int omega_all(lua_State *L) {
 static int omega_callback(void *ctx, size_t n, const double *s, double t, double *om,
                           rl_err *err) {
   rl_lrod *r = ctx;
-  lua_State *L = r->L;
+  lua_State *L = r->caller->L;
+  if (!L) return rl_err_set(err, RL_ECALLBACK, "the Omega function was called outside a Lua call");
   if (!lua_checkstack(L, 4)) return rl_err_set(err, RL_ECALLBACK, "Lua stack overflow");
   omega_call c = {r, n, s, t, om};
   lua_pushcfunction(L, omega_all);
@@ -238,8 +269,10 @@ static int r_omega(lua_State *L) {
   double s = luaL_checknumber(L, 2), t = luaL_optnumber(L, 3, 0);
   double om[3];
   rl_err err;
-  r->L = L;
-  if (rl_rod_omega(r->rod, s, t, om, &err)) return rl_lua_error(L, "rod:omega", &err);
+  lua_State *prev = begin_eval(L, r);
+  int rc = rl_rod_omega(r->rod, s, t, om, &err);
+  end_eval(L, r, prev);
+  if (rc) return rl_lua_error(L, "rod:omega", &err);
   for (int k = 0; k < 3; k++) lua_pushnumber(L, om[k]);
   return 3;
 }
@@ -368,8 +401,10 @@ static int r_energy(lua_State *L) {
   double *gm = lua_newuserdatauv(L, 6 * n * sizeof *gm, 0);
   rl_energy e;
   rl_err err;
-  r->L = L;
-  if (rl_rod_forces(r->rod, t, gm, gm + 3 * n, &e, &err)) return rl_lua_error(L, "rod:energy", &err);
+  lua_State *prev = begin_eval(L, r);
+  int rc = rl_rod_forces(r->rod, t, gm, gm + 3 * n, &e, &err);
+  end_eval(L, r, prev);
+  if (rc) return rl_lua_error(L, "rod:energy", &err);
   rl_lua_push_energy(L, &e);
   return 1;
 }
@@ -382,9 +417,10 @@ static int r_segment_energy(lua_State *L) {
   size_t ns = rl_rod_n(r->rod) - 1;
   double *es = lua_newuserdatauv(L, 4 * ns * sizeof *es, 0);
   rl_err err;
-  r->L = L;
-  if (rl_rod_segment_energy(r->rod, t, es, &err))
-    return rl_lua_error(L, "rod:segment_energy", &err);
+  lua_State *prev = begin_eval(L, r);
+  int rc = rl_rod_segment_energy(r->rod, t, es, &err);
+  end_eval(L, r, prev);
+  if (rc) return rl_lua_error(L, "rod:segment_energy", &err);
   static const char *const names[] = {"bend", "twist", "shear", "stretch"};
   lua_createtable(L, (int)ns, 0);
   for (size_t k = 0; k < ns; k++) {
@@ -417,30 +453,21 @@ static int r_tethers(lua_State *L) {
   return 1;
 }
 
-static void rod_free(lua_State *L, rl_lrod *r) {
-  rl_rod_free(r->rod);
-  r->rod = NULL;
-  luaL_unref(L, LUA_REGISTRYINDEX, r->omega_ref);
-  r->omega_ref = LUA_NOREF;
-  r->close_pending = 0;
-}
-
 /* rod:close(), __gc and __close: a rod that a sim holds is freed when the last such
-   sim lets go of it (rl_lua_release_rod). */
+   sim lets go of it (rl_lua_release_rod), one that its own Omega function
+   closes when that evaluation ends. */
 static int r_close(lua_State *L) {
   rl_lrod *r = luaL_checkudata(L, 1, RL_ROD_MT);
   if (!r->rod) return 0;
-  if (r->nsims > 0)
-    r->close_pending = 1;
-  else
-    rod_free(L, r);
+  r->close_pending = 1;
+  close_if_pending(L, r);
   return 0;
 }
 
 void rl_lua_release_rod(lua_State *L, int idx) {
   rl_lrod *r = luaL_checkudata(L, idx, RL_ROD_MT);
   if (r->nsims > 0) r->nsims--;
-  if (r->nsims == 0 && r->close_pending) rod_free(L, r);
+  close_if_pending(L, r);
 }
 
 static int r_tostring(lua_State *L) {

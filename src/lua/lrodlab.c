@@ -16,7 +16,7 @@
 
 #define ARGS_KEY "rodlab.args"        /* registry: name -> value */
 #define ARGS_USED_KEY "rodlab.argsused" /* registry: name -> true */
-#define ARGS_WARNED_KEY "rodlab.argswarned" /* registry: true once warned */
+#define ARGS_FROM_KEY "rodlab.argsfrom" /* registry: where they were given */
 #define SCENARIO_KEY "rodlab.scenario" /* registry: { path =, source = } */
 #define COMMAND_LINE_KEY "rodlab.commandline" /* registry: the host's argv, joined */
 #define INTERRUPT_KEY "rodlab.interrupt" /* registry: light userdata, the flag */
@@ -82,7 +82,18 @@ void rl_opt_check(lua_State *L, int idx, const char *fn, const char *const keys[
                  rl_lua_describe(L, -2, key, sizeof key),
                  rl_lua_describe(L, -1, val, sizeof val));
     }
-    const char *k = lua_tostring(L, -2);
+    size_t klen;
+    const char *k = lua_tolstring(L, -2, &klen);
+    if (strlen(k) != klen) {
+      luaL_Buffer b; /* the key as written in Lua, with \0 */
+      luaL_buffinit(L, &b);
+      for (size_t i = 0; i < klen && i < 40; i++)
+        if (k[i]) luaL_addchar(&b, k[i]);
+        else luaL_addstring(&b, "\\0");
+      luaL_pushresult(&b);
+      luaL_error(L, "%s: key '%s' holds a NUL byte (= %s)", fn, lua_tostring(L, -1),
+                 rl_lua_describe(L, -2, val, sizeof val));
+    }
     int known = 0;
     const char *closest = NULL;
     size_t best = 3; /* suggest only near misses */
@@ -256,11 +267,14 @@ int rl_lua_set_args(lua_State *L, int n, char **pairs) {
   lua_setfield(L, LUA_REGISTRYINDEX, ARGS_KEY);
   lua_newtable(L);
   lua_setfield(L, LUA_REGISTRYINDEX, ARGS_USED_KEY);
+  lua_pushliteral(L, "on the command line");
+  lua_setfield(L, LUA_REGISTRYINDEX, ARGS_FROM_KEY);
   return 0;
 }
 
-/* The message of rl_lua_check_args_used, for parameters given `where`. */
-static int args_unread(lua_State *L, const char *where) {
+/* 0 if every parameter was read, else -1 and "the parameter(s) a, b given
+   WHERE" on the stack. */
+static int args_unread(lua_State *L) {
   if (lua_getfield(L, LUA_REGISTRYINDEX, ARGS_KEY) != LUA_TTABLE) {
     lua_pop(L, 1);
     return 0;
@@ -287,26 +301,31 @@ static int args_unread(lua_State *L, const char *where) {
     lua_settop(L, args - 1);
     return 0;
   }
-  lua_pushfstring(L, "the script never read the parameter%s %s given %s "
-                  "(misspelled? the script reads its parameters with rodlab.arg)",
-                  unused > 1 ? "s" : "", lua_tostring(L, names), where);
+  lua_getfield(L, LUA_REGISTRYINDEX, ARGS_FROM_KEY);
+  lua_pushfstring(L, "the parameter%s %s given %s", unused > 1 ? "s" : "",
+                  lua_tostring(L, names), lua_tostring(L, -1));
   lua_replace(L, args);
   lua_settop(L, args);
   return -1;
 }
 
-int rl_lua_check_args_used(lua_State *L) { return args_unread(L, "on the command line"); }
+/* The message of a parameter never read, after "the script ". */
+static void never_read(lua_State *L) {
+  lua_pushfstring(L, "the script never read %s (misspelled? the script reads its "
+                  "parameters with rodlab.arg)", lua_tostring(L, -1));
+  lua_remove(L, -2);
+}
 
-void rl_lua_warn_unread_args(lua_State *L) {
-  int warned = lua_getfield(L, LUA_REGISTRYINDEX, ARGS_WARNED_KEY) != LUA_TNIL;
-  lua_pop(L, 1);
-  if (warned) return;
-  lua_pushboolean(L, 1);
-  lua_setfield(L, LUA_REGISTRYINDEX, ARGS_WARNED_KEY);
-  if (rl_lua_check_args_used(L)) {
-    fprintf(stderr, "rodlab: warning: so far %s\n", lua_tostring(L, -1));
-    lua_pop(L, 1);
-  }
+int rl_lua_check_args_used(lua_State *L) {
+  if (args_unread(L) == 0) return 0;
+  never_read(L);
+  return -1;
+}
+
+void rl_lua_check_args_read(lua_State *L, const char *fn) {
+  if (args_unread(L) != 0)
+    luaL_error(L, "%s: the script has not read %s before its first run (misspelled? read "
+               "every parameter with rodlab.arg before sim:run)", fn, lua_tostring(L, -1));
 }
 
 /* rodlab.arg(name [, default]): the command-line value of name=value. */
@@ -356,7 +375,7 @@ static int l_args(lua_State *L) {
 ** however fn ends.
 */
 static int l_with_params(lua_State *L) {
-  static const char *const keys[] = {ARGS_KEY, ARGS_USED_KEY, ARGS_WARNED_KEY};
+  static const char *const keys[] = {ARGS_KEY, ARGS_USED_KEY, ARGS_FROM_KEY};
   int nargs = lua_gettop(L) - 2;
   luaL_checktype(L, 1, LUA_TTABLE);
   luaL_checktype(L, 2, LUA_TFUNCTION);
@@ -381,13 +400,13 @@ static int l_with_params(lua_State *L) {
   lua_setfield(L, LUA_REGISTRYINDEX, ARGS_KEY);
   lua_newtable(L);
   lua_setfield(L, LUA_REGISTRYINDEX, ARGS_USED_KEY);
-  lua_pushnil(L);
-  lua_setfield(L, LUA_REGISTRYINDEX, ARGS_WARNED_KEY);
+  lua_pushliteral(L, "to rodlab.with_params");
+  lua_setfield(L, LUA_REGISTRYINDEX, ARGS_FROM_KEY);
   int base = lua_gettop(L);
   lua_pushvalue(L, 2);
   for (int i = 0; i < nargs; i++) lua_pushvalue(L, 3 + i);
   int status = lua_pcall(L, nargs, LUA_MULTRET, 0);
-  if (status == LUA_OK && args_unread(L, "to rodlab.with_params") != 0) status = LUA_ERRRUN;
+  if (status == LUA_OK && rl_lua_check_args_used(L) != 0) status = LUA_ERRRUN;
   for (int i = 2; i >= 0; i--) { /* restore */
     lua_pushvalue(L, base - 2 + i);
     lua_setfield(L, LUA_REGISTRYINDEX, keys[i]);
@@ -504,6 +523,36 @@ volatile sig_atomic_t *rl_lua_interrupt(lua_State *L) {
   return flag;
 }
 
+/* ---------- the state that evaluates rods ---------- */
+
+static const char caller_key = 'c'; /* registry: the rl_lua_caller userdata */
+
+/* Made by the first luaopen_rodlab; the rods keep pointers to it. */
+static void new_caller(lua_State *L) {
+  if (lua_rawgetp(L, LUA_REGISTRYINDEX, &caller_key) == LUA_TNIL) {
+    rl_lua_caller *c = lua_newuserdatauv(L, sizeof *c, 0);
+    c->L = NULL;
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &caller_key);
+  }
+  lua_pop(L, 1);
+}
+
+rl_lua_caller *rl_lua_caller_of(lua_State *L) {
+  lua_rawgetp(L, LUA_REGISTRYINDEX, &caller_key);
+  rl_lua_caller *c = lua_touserdata(L, -1);
+  lua_pop(L, 1);
+  return c;
+}
+
+lua_State *rl_lua_enter(lua_State *L) {
+  rl_lua_caller *c = rl_lua_caller_of(L);
+  lua_State *prev = c->L;
+  c->L = L;
+  return prev;
+}
+
+void rl_lua_leave(lua_State *L, lua_State *prev) { rl_lua_caller_of(L)->L = prev; }
+
 /* ---------- the module ---------- */
 
 /* rodlab.clock() -> wall-clock seconds (monotonic), for timing runs; os.clock
@@ -525,6 +574,7 @@ static const luaL_Reg rodlab_funcs[] = {
 };
 
 int luaopen_rodlab(lua_State *L) {
+  new_caller(L);
   luaL_newlib(L, rodlab_funcs);
   lua_pushstring(L, RL_VERSION);
   lua_setfield(L, -2, "version");

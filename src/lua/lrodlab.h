@@ -37,10 +37,10 @@ int rl_lua_set_args(lua_State *L, int n, char **pairs);
 /* After the script: 0, or -1 with a message on the stack naming each
    parameter given on the command line that the script never read. */
 int rl_lua_check_args_used(lua_State *L);
-/* Once per state, at the start of the first run: warn on stderr about
-   command-line parameters not read so far, so a misspelling shows before a
-   long run rather than only after it. */
-void rl_lua_warn_unread_args(lua_State *L);
+/* At the start of every run: raises "fn: the script never read the
+   parameter ..." for a parameter not read so far (rodlab.arg), so that a
+   misspelling stops the script before a long run rather than after it. */
+void rl_lua_check_args_read(lua_State *L, const char *fn);
 /* The scenario's path and source text, recorded in every output file. */
 void rl_lua_set_scenario(lua_State *L, const char *path, const char *source);
 /* The command line, as the host received it, recorded in every output file. */
@@ -62,13 +62,29 @@ void rl_lua_open_sim(lua_State *L);
 void rl_lua_open_wave(lua_State *L);
 void rl_lua_open_h5(lua_State *L);
 
-/* A rod as Lua holds it: the C rod, the Lua Omega(s,t) if any, and the
-   state that calls it (set by the sim before each evaluation). */
+/*
+** The Lua state that runs the binding call evaluating rods now: C code calls
+** a rod's Lua Omega function in it. rl_lua_enter sets it for the length of
+** one C call and rl_lua_leave gives the previous one back, so that no state
+** (a coroutine, which may be collected afterwards) outlives the call that
+** set it; NULL between calls. One per Lua universe, anchored in its registry.
+*/
+typedef struct rl_lua_caller {
+  lua_State *L;
+} rl_lua_caller;
+
+rl_lua_caller *rl_lua_caller_of(lua_State *L);
+/* No Lua error may be raised between the two: call leave with enter's result. */
+lua_State *rl_lua_enter(lua_State *L);
+void rl_lua_leave(lua_State *L, lua_State *prev);
+
+/* A rod as Lua holds it: the C rod and the Lua Omega(s,t) if any. */
 typedef struct rl_lrod {
   rl_rod *rod;    /* NULL once closed */
-  lua_State *L;
+  rl_lua_caller *caller; /* where its Omega function runs */
   int omega_ref;  /* registry reference of the Omega function, or LUA_NOREF */
   int nsims;      /* sims holding this rod: a close waits while > 0 */
+  int busy;       /* evaluations by its own methods in progress: a close waits too */
   int close_pending;
 } rl_lrod;
 

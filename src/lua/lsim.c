@@ -39,18 +39,6 @@ rl_sim *rl_lua_checksim(lua_State *L, int idx) { return check_lsim(L, idx)->sim;
 /* The rods table of the sim at idx, pushed. */
 static void push_rods(lua_State *L, int idx) { lua_getiuservalue(L, idx, 1); }
 
-/* Before C evaluates any Omega callback: which Lua state runs it. */
-static void bind_rods(lua_State *L, int idx) {
-  push_rods(L, idx);
-  lua_Integer n = (lua_Integer)lua_rawlen(L, -1);
-  for (lua_Integer i = 1; i <= n; i++) {
-    lua_rawgeti(L, -1, i);
-    ((rl_lrod *)lua_touserdata(L, -1))->L = L;
-    lua_pop(L, 1);
-  }
-  lua_pop(L, 1);
-}
-
 static void sim_free(lua_State *L, lsim *s, int idx) {
   rl_sim_free(s->sim);
   s->sim = NULL;
@@ -69,19 +57,22 @@ static void sim_free(lua_State *L, lsim *s, int idx) {
 
 /*
 ** Enter a method that may evaluate the rods (allowed from IDLE, and for a
-** query also from STOP); returns the state to go back to with leave.
+** query also from STOP), whose Omega functions then run in L; returns the
+** state to go back to with leave, and in *prev the state to give back to
+** rl_lua_leave.
 */
-static int enter(lua_State *L, lsim *s, const char *fn, int query) {
+static int enter(lua_State *L, lsim *s, const char *fn, int query, lua_State **prev) {
   if (s->state == BUSY || (s->state == STOP && !query))
     luaL_error(L, "%s: not allowed inside the sim's own %s function", fn,
                s->state == BUSY ? "Omega" : "stop");
   int old = s->state;
   s->state = BUSY;
-  bind_rods(L, 1);
+  *prev = rl_lua_enter(L);
   return old;
 }
 
-static void leave(lua_State *L, lsim *s, int old) {
+static void leave(lua_State *L, lsim *s, int old, lua_State *prev) {
+  rl_lua_leave(L, prev);
   s->state = old;
   if (old == IDLE && s->close_pending) sim_free(L, s, 1);
 }
@@ -145,10 +136,11 @@ static int s_step(lua_State *L) {
   lua_Integer n = luaL_optinteger(L, 2, 1);
   if (n < 0) return luaL_error(L, "%s: the number of steps must be >= 0, got %I", fn, n);
   if (n > LONG_MAX) return luaL_error(L, "%s: %I steps are too many", fn, n);
-  int old = enter(L, s, fn, 0);
+  lua_State *prev;
+  int old = enter(L, s, fn, 0, &prev);
   rl_err err;
   int rc = rl_sim_step(s->sim, (long)n, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   lua_settop(L, 1);
   return 1;
@@ -163,9 +155,10 @@ static int s_energy(lua_State *L) {
   rl_energy *per = lua_newuserdatauv(L, nr * sizeof *per, 0);
   rl_energy tot;
   rl_err err;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   int rc = rl_sim_energy(s->sim, &tot, per, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   rl_lua_push_energy(L, &tot);
   lua_createtable(L, (int)nr, 0);
@@ -180,10 +173,11 @@ static int s_energy(lua_State *L) {
 static int push_flow(lua_State *L, const char *fn, int which) {
   lsim *s = check_lsim(L, 1);
   rl_err err;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   const double *v = which ? rl_sim_angular_velocities(s->sim, &err)
                           : rl_sim_velocities(s->sim, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (!v) return rl_lua_error(L, fn, &err);
   rl_sim *sim = s->sim;
   size_t nr = rl_sim_nrods(sim);
@@ -331,7 +325,7 @@ static int s_run(lua_State *L) {
   stop.s = s;
   rl_err err;
   if (rl_run_check(s->sim, &o, &err)) return rl_lua_error(L, fn, &err);
-  rl_lua_warn_unread_args(L);
+  rl_lua_check_args_read(L, fn);
   rl_sink sink;
   if (output) {
     rl_h5_meta meta;
@@ -342,10 +336,11 @@ static int s_run(lua_State *L) {
     sink = rl_h5_sink(h);
     o.sink = &sink;
   }
-  int old = enter(L, s, fn, 0);
+  lua_State *prev;
+  int old = enter(L, s, fn, 0, &prev);
   rl_run_result res;
   int rc = rl_run(s->sim, &o, &res, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc)
     return luaL_error(L, "%s: %s%s%s", fn, err.msg, output ? "; output kept in " : "",
                       output ? output : "");

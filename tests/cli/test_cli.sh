@@ -105,9 +105,46 @@ sim:run{ steps = 2 }
 print("ran to step " .. sim.steps)
 EOF
 run run early.lua sgima=2
-check "a parameter not read before the first run is warned about then" \
-  eval 'has err "warning: so far the script never read the parameter sgima" && has out "ran to step 2"'
-check "... and is still an error at the end" test "$status" -eq 1
+check "a parameter not read before the first run stops the script there" \
+  eval 'test "$status" -eq 1 && ! has out "ran to step"'
+check "... with a message naming it and the line of sim:run" \
+  has err "early.lua:2: sim:run: the script has not read the parameter sgima given on the command line before its first run"
+cat >late.lua <<'EOF'
+local sim = rodlab.sim{ rods = { rodlab.rod{ n = 5, ds = 0.1 } }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+local n = rodlab.arg("n", 1)
+local inner = rodlab.with_params({ k = 2 }, function()
+  local k = rodlab.arg("k", 0)
+  sim:run{ steps = k }
+  return k
+end)
+sim:run{ steps = n }
+print("steps " .. sim.steps .. " inner " .. inner)
+EOF
+run run late.lua n=3
+check "parameters read before each run: the runs go (with_params has its own)" \
+  eval 'test "$status" -eq 0 && has out "steps 5 inner 2"'
+cat >late2.lua <<'EOF'
+local sim = rodlab.sim{ rods = { rodlab.rod{ n = 5, ds = 0.1 } }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+rodlab.with_params({ k = 2, kk = 1 }, function() sim:run{ steps = rodlab.arg("k", 0) } end)
+EOF
+run run late2.lua
+check "a parameter of rodlab.with_params not read before a run is an error there" \
+  eval 'test "$status" -eq 1 && has err "late2.lua:2: sim:run: the script has not read the parameter kk given to rodlab.with_params"'
+many=""
+for i in $(seq 1 40); do many="$many p$i=$i"; done
+cat >many.lua <<'EOF'
+for i = 1, 40 do rodlab.arg("p" .. i, 0) end
+local sim = rodlab.sim{ rods = { rodlab.rod{ n = 5, ds = 0.1 } }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+sim:run{ steps = 2, output = "many.h5", progress = false }
+local f <close> = rodlab.open("many.h5")
+local n = 0
+for _ in pairs(f:attrs("/params")) do n = n + 1 end
+print("params " .. n)
+EOF
+# shellcheck disable=SC2086
+run run many.lua $many
+check "40 parameters and an output file (a crash once: the Lua stack overflowed)" \
+  eval 'test "$status" -eq 0 && has out "params 40"'
 run run params.lua sigma
 check "malformed parameter exits 2" test "$status" -eq 2
 check "malformed parameter is named" has err "'sigma'"
