@@ -1,8 +1,11 @@
 /*
 ** Reading HDF5 files back (h5read.h). Objects are opened by path for each
-** call and closed before returning: nothing is left open on an error.
+** call and closed before returning: nothing is left open on an error. A
+** file reaches no other file: external links, external storage, virtual
+** datasets and filter plugins are refused.
 */
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,6 +16,8 @@
 
 struct rl_h5file {
   hid_t file;
+  hid_t lapl;         /* link access: external links are not followed */
+  char elink[256];    /* the target of the last external link refused */
   char path[];
 };
 
@@ -54,8 +59,184 @@ int rl_h5_fail(rl_err *err, const char *path, const char *fmt, ...) {
   return -1;
 }
 
+/*
+** {==================================================================
+** A file driver that checks global heap collections before HDF5 parses them
+** ===================================================================
+**
+** Variable-length strings live in global heap collections ("GCOL"). HDF5
+** 1.10 trusts the sizes recorded in a collection: an object size larger
+** than the collection makes H5HG_read copy past it, a free-space size of 0
+** makes H5HG__cache_heap_deserialize loop forever. Every read of a file
+** that rl_h5file_open opens goes through this thin layer over the sec2
+** driver, which refuses a collection whose objects do not tile it. HDF5
+** reads a collection as raw data (H5F_block_read), so it is recognised by
+** its signature; a data block that starts like a collection is checked too,
+** which only refuses it if it also looks like a corrupted collection.
+*/
+
+typedef struct checked_file {
+  H5FD_t pub; /* first: HDF5 fills it in */
+  H5FD_t *inner;
+  unsigned sizeof_size; /* bytes of a length in this file (superblock) */
+} checked_file;
+
+static hid_t checked_driver = -1, sec2_fapl = -1;
+
+static uint64_t decode_le(const unsigned char *p, unsigned n) {
+  uint64_t v = 0;
+  for (unsigned i = n; i-- > 0;) v = v << 8 | p[i];
+  return v;
+}
+
+/* The size of lengths from a superblock at the start of a read (versions
+   0 and 1: byte 14, versions 2 and 3: byte 10). */
+static void note_superblock(checked_file *cf, const unsigned char *p, size_t len) {
+  if (len < 16 || memcmp(p, "\211HDF\r\n\032\n", 8) != 0) return;
+  unsigned size = p[8] < 2 ? p[14] : p[10];
+  if (size == 2 || size == 4 || size == 8) cf->sizeof_size = size;
+}
+
+/* Whether the global heap collection at the start of p (len bytes read)
+   tiles into objects as H5HG__cache_heap_deserialize walks it. */
+static int collection_ok(const checked_file *cf, const unsigned char *p, size_t len) {
+  const unsigned L = cf->sizeof_size;
+  const size_t hdr = 8 + L, objhdr = 8 + L; /* H5HG_SIZEOF_HDR, H5HG_SIZEOF_OBJHDR */
+  if (len < 5 || memcmp(p, "GCOL\1", 5) != 0 || len < hdr) return 1; /* not one */
+  uint64_t size = decode_le(p + 8, L);
+  if (size < 4096) return 0; /* H5HG_MINSIZE */
+  if (size > len) return 1;  /* the first, speculative read: the whole one follows */
+  for (uint64_t at = hdr; at + objhdr <= size;) {
+    unsigned idx = p[at] | (unsigned)p[at + 1] << 8;
+    uint64_t osize = decode_le(p + at + 8, L);
+    if (idx > 0 && osize > size) return 0;
+    uint64_t need = idx > 0 ? objhdr + ((osize + 7) & ~(uint64_t)7) : osize;
+    if (need == 0 || need > size - at) return 0;
+    at += need;
+  }
+  return 1;
+}
+
+static H5FD_t *checked_open(const char *name, unsigned flags, hid_t fapl, haddr_t maxaddr) {
+  checked_file *cf = calloc(1, sizeof *cf);
+  if (!cf) return NULL;
+  cf->sizeof_size = 8;
+  cf->inner = H5FDopen(name, flags, sec2_fapl, maxaddr);
+  if (!cf->inner) {
+    free(cf);
+    return NULL;
+  }
+  return &cf->pub;
+}
+
+static herr_t checked_close(H5FD_t *f) {
+  checked_file *cf = (checked_file *)f;
+  herr_t rc = H5FDclose(cf->inner);
+  free(cf);
+  return rc;
+}
+
+static int checked_cmp(const H5FD_t *a, const H5FD_t *b) {
+  return H5FDcmp(((const checked_file *)a)->inner, ((const checked_file *)b)->inner);
+}
+
+/* sec2's features, without the metadata accumulator: each read reaches
+   checked_read as HDF5 asked for it. HDF5 asks the class too (f = NULL). */
+static herr_t checked_query(const H5FD_t *f, unsigned long *flags) {
+  if ((f ? H5FDquery(((const checked_file *)f)->inner, flags)
+         : H5FDdriver_query(H5FD_SEC2, flags)) < 0)
+    return -1;
+  *flags &= ~(unsigned long)H5FD_FEAT_ACCUMULATE_METADATA;
+  return 0;
+}
+
+static haddr_t checked_get_eoa(const H5FD_t *f, H5FD_mem_t type) {
+  return H5FDget_eoa(((const checked_file *)f)->inner, type);
+}
+
+static herr_t checked_set_eoa(H5FD_t *f, H5FD_mem_t type, haddr_t addr) {
+  return H5FDset_eoa(((checked_file *)f)->inner, type, addr);
+}
+
+static haddr_t checked_get_eof(const H5FD_t *f, H5FD_mem_t type) {
+  return H5FDget_eof(((const checked_file *)f)->inner, type);
+}
+
+static herr_t checked_get_handle(H5FD_t *f, hid_t fapl, void **handle) {
+  return H5FDget_vfd_handle(((checked_file *)f)->inner, fapl, handle);
+}
+
+static herr_t checked_read(H5FD_t *f, H5FD_mem_t type, hid_t dxpl, haddr_t addr, size_t size,
+                           void *buf) {
+  checked_file *cf = (checked_file *)f;
+  if (H5FDread(cf->inner, type, dxpl, addr, size, buf) < 0) return -1;
+  note_superblock(cf, buf, size);
+  if (!collection_ok(cf, buf, size)) {
+    H5Epush2(H5E_DEFAULT, __FILE__, __func__, __LINE__, H5E_ERR_CLS, H5E_HEAP, H5E_BADVALUE,
+             "corrupted global heap collection at byte %llu", (unsigned long long)addr);
+    return -1;
+  }
+  return 0;
+}
+
+static herr_t checked_write(H5FD_t *f, H5FD_mem_t type, hid_t dxpl, haddr_t addr, size_t size,
+                            const void *buf) {
+  return -1; /* files are opened read-only */
+}
+
+static herr_t checked_lock(H5FD_t *f, hbool_t rw) { return H5FDlock(((checked_file *)f)->inner, rw); }
+
+static herr_t checked_unlock(H5FD_t *f) { return H5FDunlock(((checked_file *)f)->inner); }
+
+static const H5FD_class_t checked_class = {
+  .name = "rodlab_checked",
+  .maxaddr = ((haddr_t)1 << 63) - 1, /* sec2's, for a 64-bit off_t */
+  .fc_degree = H5F_CLOSE_WEAK,
+  .open = checked_open,
+  .close = checked_close,
+  .cmp = checked_cmp,
+  .query = checked_query,
+  .get_eoa = checked_get_eoa,
+  .set_eoa = checked_set_eoa,
+  .get_eof = checked_get_eof,
+  .get_handle = checked_get_handle,
+  .read = checked_read,
+  .write = checked_write,
+  .lock = checked_lock,
+  .unlock = checked_unlock,
+  .fl_map = H5FD_FLMAP_DICHOTOMY,
+};
+
+/* A file access property list with the checked driver, or -1. */
+static hid_t checked_fapl(void) {
+  if (checked_driver < 0) {
+    sec2_fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (sec2_fapl < 0 || H5Pset_fapl_sec2(sec2_fapl) < 0) return -1;
+    checked_driver = H5FDregister(&checked_class);
+    if (checked_driver < 0) return -1;
+  }
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  if (fapl >= 0 && H5Pset_driver(fapl, checked_driver, NULL) < 0) {
+    H5Pclose(fapl);
+    return -1;
+  }
+  return fapl;
+}
+
+/* }================================================================== */
+
+/* H5Pset_elink_cb: refuses to follow an external link, and notes where it led. */
+static herr_t refuse_elink(const char *parent_file, const char *parent_group,
+                           const char *child_file, const char *child_object,
+                           unsigned *acc_flags, hid_t fapl, void *ud) {
+  rl_h5file *f = ud;
+  snprintf(f->elink, sizeof f->elink, "%s:%s", child_file, child_object);
+  return -1;
+}
+
 rl_h5file *rl_h5file_open(const char *path, rl_err *err) {
   rl_h5_quiet(); /* errors come back as messages */
+  H5PLset_loading_state(0); /* a file's filter must not load a library */
   size_t len = strlen(path);
   rl_h5file *f = malloc(sizeof *f + len + 1);
   if (!f) {
@@ -63,6 +244,7 @@ rl_h5file *rl_h5file_open(const char *path, rl_err *err) {
     return NULL;
   }
   memcpy(f->path, path, len + 1);
+  f->elink[0] = '\0';
   htri_t is = H5Fis_hdf5(path);
   if (is <= 0) {
     if (is == 0) rl_err_set(err, RL_EIO, "'%s' is not an HDF5 file", path);
@@ -70,9 +252,19 @@ rl_h5file *rl_h5file_open(const char *path, rl_err *err) {
     free(f);
     return NULL;
   }
-  f->file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  f->lapl = H5Pcreate(H5P_LINK_ACCESS);
+  if (f->lapl < 0 || H5Pset_elink_cb(f->lapl, refuse_elink, f) < 0) {
+    rl_h5_fail(err, f->path, "cannot open file");
+    if (f->lapl >= 0) H5Pclose(f->lapl);
+    free(f);
+    return NULL;
+  }
+  hid_t fapl = checked_fapl();
+  f->file = fapl < 0 ? -1 : H5Fopen(path, H5F_ACC_RDONLY, fapl);
+  if (fapl >= 0) H5Pclose(fapl);
   if (f->file < 0) {
     rl_h5_fail(err, f->path, "cannot open file");
+    H5Pclose(f->lapl);
     free(f);
     return NULL;
   }
@@ -82,6 +274,7 @@ rl_h5file *rl_h5file_open(const char *path, rl_err *err) {
 void rl_h5file_close(rl_h5file *f) {
   if (!f) return;
   H5Fclose(f->file);
+  H5Pclose(f->lapl);
   free(f);
 }
 
@@ -89,16 +282,16 @@ const char *rl_h5file_path(const rl_h5file *f) { return f->path; }
 
 /* Whether every link along path exists: H5Lexists on "/a/b" fails, rather
    than answering no, when "/a" is missing. */
-static int path_exists(hid_t file, const char *path) {
+static int path_exists(rl_h5file *f, const char *path) {
   char buf[1024];
   size_t len = strlen(path);
-  if (len >= sizeof buf) return 0;
+  if (len == 0 || len >= sizeof buf) return 0;
   memcpy(buf, path, len + 1);
   for (char *p = buf + 1; ; p++) {
     if (*p == '/' || *p == '\0') {
       char c = *p;
       *p = '\0';
-      if (p > buf && p[-1] != '/' && H5Lexists(file, buf, H5P_DEFAULT) <= 0) {
+      if (p > buf && p[-1] != '/' && H5Lexists(f->file, buf, f->lapl) <= 0) {
         rl_h5_detail(NULL, 0); /* a missing link is an answer, not an error */
         return 0;
       }
@@ -108,16 +301,49 @@ static int path_exists(hid_t file, const char *path) {
   }
 }
 
+/* The message of a failed open: a refused external link says so. */
+static int open_failed(rl_h5file *f, const char *path, const char *what, rl_err *err) {
+  if (f->elink[0]) {
+    rl_h5_detail(NULL, 0);
+    rl_err_set(err, RL_EIO, "%s '%s' in '%s' is an external link (to %s): not followed", what,
+               path, f->path, f->elink);
+    f->elink[0] = '\0';
+    return -1;
+  }
+  return rl_h5_fail(err, f->path, "cannot open %s '%s'", what, path);
+}
+
 static hid_t open_object(rl_h5file *f, const char *path, const char *what,
                          rl_err *err) {
   rl_h5_detail(NULL, 0); /* each call reports its own failures */
-  if (strcmp(path, "/") != 0 && !path_exists(f->file, path)) {
+  f->elink[0] = '\0';
+  if (strcmp(path, "/") != 0 && !path_exists(f, path)) {
+    if (f->elink[0]) return open_failed(f, path, what, err);
     rl_err_set(err, RL_EIO, "no %s '%s' in '%s'", what, path, f->path);
     return -1;
   }
-  hid_t o = H5Oopen(f->file, path, H5P_DEFAULT);
-  if (o < 0) rl_h5_fail(err, f->path, "cannot open %s '%s'", what, path);
+  hid_t o = H5Oopen(f->file, path, f->lapl);
+  if (o < 0) open_failed(f, path, what, err);
   return o;
+}
+
+/* A dataset whose values are in another file (external storage, a virtual
+   dataset) is refused: reading it would read that file. */
+static int stored_here(rl_h5file *f, hid_t d, const char *path, rl_err *err) {
+  hid_t dcpl = H5Dget_create_plist(d);
+  if (dcpl < 0) return rl_h5_fail(err, f->path, "cannot read the layout of '%s'", path);
+  H5D_layout_t layout = H5Pget_layout(dcpl);
+  int external = H5Pget_external_count(dcpl);
+  H5Pclose(dcpl);
+  if (layout < 0 || external < 0)
+    return rl_h5_fail(err, f->path, "cannot read the layout of '%s'", path);
+  if (layout == H5D_VIRTUAL || external > 0) {
+    rl_err_set(err, RL_EIO, "dataset '%s' in '%s' keeps its values in other files (%s): "
+               "not read", path, f->path, layout == H5D_VIRTUAL ? "a virtual dataset"
+               : "external storage");
+    return -1;
+  }
+  return 0;
 }
 
 static hid_t open_kind(rl_h5file *f, const char *path, H5I_type_t type,
@@ -128,6 +354,10 @@ static hid_t open_kind(rl_h5file *f, const char *path, H5I_type_t type,
     rl_err_set(err, RL_EIO, "'%s' in '%s' is not a %s", path, f->path, what);
     return -1;
   }
+  if (o >= 0 && type == H5I_DATASET && stored_here(f, o, path, err) < 0) {
+    H5Oclose(o);
+    return -1;
+  }
   return o;
 }
 
@@ -135,7 +365,7 @@ long rl_h5file_records(rl_h5file *f) {
   int rank;
   size_t dims[RL_H5_MAXRANK];
   rl_err err;
-  if (!path_exists(f->file, "/time") ||
+  if (!path_exists(f, "/time") ||
       rl_h5file_dims(f, "/time", &rank, dims, &err) < 0 || rank != 1) {
     rl_h5_detail(NULL, 0);
     return -1;
@@ -162,9 +392,9 @@ long rl_h5file_member(rl_h5file *f, const char *group, size_t idx, char *name,
   hid_t g = open_kind(f, group, H5I_GROUP, "group", err);
   if (g < 0) return -1;
   ssize_t len = H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, idx,
-                                   name, namelen, H5P_DEFAULT);
+                                   name, namelen, f->lapl);
   hid_t o = len < 0 || !kind ? -1 :
-            H5Oopen_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, idx, H5P_DEFAULT);
+            H5Oopen_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, idx, f->lapl);
   H5Oclose(g);
   if (len < 0) return rl_h5_fail(err, f->path, "no member %zu of group '%s'", idx, group);
   if (kind) {
@@ -187,6 +417,18 @@ static int numeric_class(hid_t type) {
   return c == H5T_INTEGER || c == H5T_FLOAT;
 }
 
+/* Whether the product of the dims, in doubles, has a size in bytes. */
+static int fits_in_memory(int rank, const hsize_t *dims) {
+  hsize_t count = 1;
+  for (int i = 0; i < rank; i++)
+    if (dims[i] == 0) return 1; /* no values at all */
+  for (int i = 0; i < rank; i++) {
+    if (dims[i] > SIZE_MAX / sizeof(double) / count) return 0;
+    count *= dims[i];
+  }
+  return 1;
+}
+
 int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
                    size_t dims[RL_H5_MAXRANK], rl_err *err) {
   hid_t d = open_kind(f, dataset, H5I_DATASET, "dataset", err);
@@ -203,6 +445,9 @@ int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
              f->path, r, RL_H5_MAXRANK);
   else if (H5Sget_simple_extent_dims(space, h, NULL) < 0)
     rl_h5_fail(err, f->path, "cannot read the shape of '%s'", dataset);
+  else if (!fits_in_memory(r, h))
+    rl_err_set(err, RL_EIO, "dataset '%s' in '%s' has more values than memory can hold",
+               dataset, f->path);
   else {
     *rank = r;
     for (int i = 0; i < r; i++) dims[i] = (size_t)h[i];
@@ -266,7 +511,7 @@ long rl_h5file_attr_name(rl_h5file *f, const char *obj, size_t idx, char *name,
   hid_t o = open_object(f, obj, "object", err);
   if (o < 0) return -1;
   ssize_t len = H5Aget_name_by_idx(o, ".", H5_INDEX_NAME, H5_ITER_INC, idx, name,
-                                   namelen, H5P_DEFAULT);
+                                   namelen, f->lapl);
   H5Oclose(o);
   if (len < 0) return rl_h5_fail(err, f->path, "no attribute %zu of '%s'", idx, obj);
   return (long)len;
@@ -328,9 +573,13 @@ int rl_h5file_attr_info(rl_h5file *f, const char *obj, const char *name, int *ki
   if (a < 0) return -1;
   int rc = 0;
   hid_t type = H5Aget_type(a), space = H5Aget_space(a);
-  if (type >= 0 && space >= 0 && numeric_class(type)) {
+  hssize_t npoints = space >= 0 ? H5Sget_simple_extent_npoints(space) : -1;
+  if (type >= 0 && numeric_class(type) &&
+      (npoints < 0 || (uint64_t)npoints > SIZE_MAX / sizeof(double))) {
+    rc = rl_h5_fail(err, f->path, "attribute '%s' of '%s' has no readable size", name, obj);
+  } else if (type >= 0 && numeric_class(type)) {
     *kind = H5Tget_class(type) == H5T_INTEGER ? RL_H5_INTEGER : RL_H5_NUMBER;
-    *len = (size_t)H5Sget_simple_extent_npoints(space);
+    *len = (size_t)npoints;
   } else if (type >= 0 && H5Tget_class(type) == H5T_STRING) {
     char *s = read_string(a);
     if (s) {

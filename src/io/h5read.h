@@ -3,7 +3,10 @@
 ** numeric datasets as doubles, attributes as numbers or strings. The caller
 ** owns every buffer, so a binding can use memory it manages itself. Every
 ** function returns 0 (or a length) on success and -1 with a message naming
-** the file and the object in err.
+** the file and the object in err. A file is not trusted: it reaches no
+** other file (external links, external storage and virtual datasets are
+** refused, filter plugins are not loaded), and its global heap collections
+** are checked before HDF5 parses them (docs/output.md, "Corrupted files").
 */
 #ifndef RL_H5READ_H
 #define RL_H5READ_H
@@ -34,7 +37,9 @@ long rl_h5file_member(rl_h5file *f, const char *group, size_t idx, char *name,
                       size_t namelen, int *kind, rl_err *err);
 
 /* Shape of a numeric dataset (rank 0 for a scalar) and its contents as
-   doubles, row-major; count must be the product of the dims. */
+   doubles, row-major; count must be the product of the dims. A shape whose
+   product, in doubles, has no size in bytes is refused: the product of the
+   dims of a shape rl_h5file_dims returns does not wrap. */
 int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
                    size_t dims[RL_H5_MAXRANK], rl_err *err);
 int rl_h5file_read(rl_h5file *f, const char *dataset, double *buf, size_t count,

@@ -3,6 +3,7 @@
 ** Buffers are Lua userdata or Lua buffers, so an error raised while
 ** building a result leaks nothing.
 */
+#include <limits.h>
 #include <string.h>
 
 #include "io/h5read.h"
@@ -22,9 +23,22 @@ static rl_h5file *check_open(lua_State *L, const char *fn) {
   return h->f;
 }
 
+/* The string argument arg (or def if absent), without NUL bytes: HDF5 would
+   read a shorter name than the one given. */
+static const char *check_name(lua_State *L, int arg, const char *fn, const char *def) {
+  if (def && lua_isnoneornil(L, arg)) return def;
+  size_t len;
+  const char *s = luaL_checklstring(L, arg, &len);
+  if (strlen(s) != len) luaL_error(L, "%s: the name '%s...' holds a NUL byte", fn, s);
+  return s;
+}
+
+/* A size hint for lua_createtable; the table grows past it if need be. */
+static int hint(size_t n) { return n < INT_MAX ? (int)n : 0; }
+
 /* rodlab.open(path) -> file */
 static int l_open(lua_State *L) {
-  const char *path = luaL_checkstring(L, 1);
+  const char *path = check_name(L, 1, "rodlab.open", NULL);
   lh5 *h = lua_newuserdatauv(L, sizeof *h, 0);
   h->f = NULL;
   luaL_setmetatable(L, RL_H5_MT);
@@ -56,14 +70,14 @@ static void push_name(lua_State *L, const char *fn, rl_h5file *f, const char *ob
 static int f_list(lua_State *L) {
   const char *fn = "rodlab.h5file:list";
   rl_h5file *f = check_open(L, fn);
-  const char *group = luaL_optstring(L, 2, "/");
+  const char *group = check_name(L, 2, fn, "/");
   rl_err err;
   size_t count;
   if (rl_h5file_nmembers(f, group, &count, &err) < 0)
     return luaL_error(L, "%s: %s", fn, err.msg);
   static const char *const kinds[] = {"group", "dataset", "other"};
-  lua_createtable(L, (int)count, 0);
-  lua_createtable(L, 0, (int)count);
+  lua_createtable(L, hint(count), 0);
+  lua_createtable(L, 0, hint(count));
   for (size_t i = 0; i < count; i++) {
     int kind;
     long len = rl_h5file_member(f, group, i, NULL, 0, &kind, &err);
@@ -93,7 +107,7 @@ static void push_nested(lua_State *L, const double *buf, const size_t *dims, int
     return;
   }
   luaL_checkstack(L, 2, "dataset too deeply nested");
-  lua_createtable(L, (int)dims[level], 0);
+  lua_createtable(L, hint(dims[level]), 0);
   for (size_t i = 0; i < dims[level]; i++) {
     push_nested(L, buf, dims, rank, level + 1, pos, integer);
     lua_rawseti(L, -2, (lua_Integer)i + 1);
@@ -104,14 +118,20 @@ static void push_nested(lua_State *L, const double *buf, const size_t *dims, int
 static int f_read(lua_State *L) {
   const char *fn = "rodlab.h5file:read";
   rl_h5file *f = check_open(L, fn);
-  const char *name = luaL_checkstring(L, 2);
+  const char *name = check_name(L, 2, fn, NULL);
   rl_err err;
   int rank;
   size_t dims[RL_H5_MAXRANK], count = 1;
   int integer = rl_h5file_is_integer(f, name, &err);
   if (integer < 0 || rl_h5file_dims(f, name, &rank, dims, &err) < 0)
     return luaL_error(L, "%s: %s", fn, err.msg);
-  for (int i = 0; i < rank; i++) count *= dims[i];
+  for (int i = 0; i < rank; i++) {
+    if (dims[i] > INT_MAX) /* more than a Lua table holds in sequence */
+      return luaL_error(L, "%s: dataset '%s' in '%s' has %I values along dimension %d: "
+                        "too many for a Lua table", fn, name, rl_h5file_path(f),
+                        (lua_Integer)dims[i], i + 1);
+    count *= dims[i]; /* no overflow: rl_h5file_dims checked the product */
+  }
   double *buf = lua_newuserdatauv(L, (count ? count : 1) * sizeof *buf, 0);
   if (rl_h5file_read(f, name, buf, count, &err) < 0)
     return luaL_error(L, "%s: %s", fn, err.msg);
@@ -147,7 +167,7 @@ static void push_attr(lua_State *L, const char *fn, rl_h5file *f, const char *ob
   if (len == 1) {
     push_value(L, v[0], kind == RL_H5_INTEGER);
   } else {
-    lua_createtable(L, (int)len, 0);
+    lua_createtable(L, hint(len), 0);
     for (size_t i = 0; i < len; i++) {
       push_value(L, v[i], kind == RL_H5_INTEGER);
       lua_rawseti(L, -2, (lua_Integer)i + 1);
@@ -160,12 +180,12 @@ static void push_attr(lua_State *L, const char *fn, rl_h5file *f, const char *ob
 static int f_attrs(lua_State *L) {
   const char *fn = "rodlab.h5file:attrs";
   rl_h5file *f = check_open(L, fn);
-  const char *obj = luaL_optstring(L, 2, "/");
+  const char *obj = check_name(L, 2, fn, "/");
   rl_err err;
   size_t count;
   if (rl_h5file_nattrs(f, obj, &count, &err) < 0)
     return luaL_error(L, "%s: %s", fn, err.msg);
-  lua_createtable(L, 0, (int)count);
+  lua_createtable(L, 0, hint(count));
   for (size_t i = 0; i < count; i++) {
     long len = rl_h5file_attr_name(f, obj, i, NULL, 0, &err);
     if (len < 0) return luaL_error(L, "%s: %s", fn, err.msg);
