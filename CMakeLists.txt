@@ -62,6 +62,8 @@ target_compile_definitions(rodlab PRIVATE RL_LUA_SRC_DIR="${CMAKE_SOURCE_DIR}/lu
 install(TARGETS rodlab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY lua/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rodlab/lua)
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rodlab/scenarios)
+# the REPL's help reads them (lua/rodlab/repl.lua: ../docs from the library)
+install(FILES docs/lua-api.md docs/output.md DESTINATION ${CMAKE_INSTALL_DATADIR}/rodlab/docs)
 
 enable_testing()
 add_subdirectory(tests)

@@ -31,4 +31,9 @@ int rl_cli_docall(lua_State *L, int narg, int nres);
 */
 int rl_cli_repl(lua_State *L);
 
+/* rodlab run --sandbox: restricts the state before the script runs
+   (sandbox.c); luadir is rodlab's Lua library, the only place modules are
+   then loaded from. */
+void rl_cli_sandbox(lua_State *L, const char *luadir);
+
 #endif

@@ -84,9 +84,104 @@ int rl_cli_report(lua_State *L, const char *pname, int status) {
   return status;
 }
 
+/*
+** rodlab -i: the script's top-level locals, as they are when it returns (a
+** return hook) or where it fails (the message handler), become globals of
+** the REPL (share_locals).
+*/
+static const char kept_key = 'k'; /* registry: name -> value of the locals kept */
+static lua_State *keepL = NULL;   /* the state running the script under -i */
+
+/* The locals of the active function ar into the kept table. */
+static void keep_frame(lua_State *L, lua_Debug *ar) {
+  const char *name;
+  if (!lua_checkstack(L, 3))
+    return;
+  if (lua_rawgetp(L, LUA_REGISTRYINDEX, &kept_key) != LUA_TTABLE) {
+    lua_pop(L, 1);
+    lua_newtable(L);
+    lua_pushvalue(L, -1);
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &kept_key);
+  }
+  for (int n = 1; (name = lua_getlocal(L, ar, n)) != NULL; n++) {
+    if (name[0] == '(') /* a temporary, a loop's state */
+      lua_pop(L, 1);
+    else
+      lua_setfield(L, -2, name); /* a later local of the same name wins */
+  }
+  lua_pop(L, 1);
+}
+
+/* As the script's chunk returns: the chunk is the one function of keepL
+   called from C by pmain, hence with no second level. */
+static void keep_hook(lua_State *L, lua_Debug *ar) {
+  lua_Debug up;
+  if (L == keepL && !lua_getstack(L, 2, &up) && lua_getinfo(L, "S", ar) &&
+      strcmp(ar->what, "main") == 0)
+    keep_frame(L, ar);
+}
+
+/* Where the script failed: the outermost main chunk on the stack is the script's. */
+static void keep_at_error(lua_State *L) {
+  lua_Debug ar, chunk;
+  int found = 0;
+  if (L != keepL)
+    return;
+  for (int level = 1; lua_getstack(L, level, &ar); level++)
+    if (lua_getinfo(L, "S", &ar) && strcmp(ar.what, "main") == 0) {
+      chunk = ar;
+      found = 1;
+    }
+  if (found)
+    keep_frame(L, &chunk);
+}
+
+static void keep_locals(lua_State *L, int on) {
+  keepL = on ? L : NULL;
+  if (on)
+    lua_sethook(L, keep_hook, LUA_MASKRET, 0);
+  else if (lua_gethook(L) == keep_hook)
+    lua_sethook(L, NULL, 0, 0);
+}
+
+static int compare_names(const void *a, const void *b) {
+  return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
+/* The kept locals as globals, and a note naming them. */
+static void share_locals(lua_State *L, int after_error) {
+  const char *names[64];
+  size_t n = 0, total = 0;
+  if (lua_rawgetp(L, LUA_REGISTRYINDEX, &kept_key) == LUA_TTABLE) {
+    lua_pushnil(L);
+    while (lua_next(L, -2)) {
+      lua_setglobal(L, lua_tostring(L, -2));
+      if (n < sizeof names / sizeof *names)
+        names[n++] = lua_tostring(L, -1); /* anchored by the kept table */
+      total++;
+    }
+  }
+  qsort(names, n, sizeof *names, compare_names);
+  luaL_Buffer b;
+  luaL_buffinit(L, &b);
+  luaL_addstring(&b, after_error ? "-i: the REPL after the error" : "-i: the REPL");
+  luaL_addstring(&b, total ? "; the script's locals are globals: " : "");
+  for (size_t i = 0; i < n; i++) {
+    if (i)
+      luaL_addstring(&b, ", ");
+    luaL_addstring(&b, names[i]);
+  }
+  if (total > n)
+    luaL_addstring(&b, ", ...");
+  luaL_pushresult(&b);
+  rl_cli_message(RL_PROGNAME, lua_tostring(L, -1));
+  lua_pop(L, 2);
+}
+
 /* Message handler of every chunk: appends a traceback. */
 static int msghandler(lua_State *L) {
   const char *msg = lua_tostring(L, 1);
+  keep_at_error(L);
   if (msg == NULL) { /* error object is not a string */
     if (luaL_callmeta(L, 1, "__tostring") && lua_type(L, -1) == LUA_TSTRING)
       return 1;
@@ -137,12 +232,16 @@ static void print_usage(FILE *out) {
   fprintf(out,
     "usage: " RL_PROGNAME " [options] [SCRIPT [name=value ...]]\n"
     "       " RL_PROGNAME " run SCRIPT [name=value ...]\n"
+    "       " RL_PROGNAME " run --sandbox SCRIPT [name=value ...]\n"
     "       " RL_PROGNAME " repl\n"
     "       " RL_PROGNAME " COMMAND [args ...]\n"
     "\n"
     "Commands:\n"
     "  run SCRIPT [name=value ...]  run a scenario script; the script reads each\n"
     "                               parameter by rodlab.arg(\"name\", default)\n"
+    "  run --sandbox SCRIPT ...     the same for a script received from others: no\n"
+    "                               shell, no C modules, files only under the\n"
+    "                               working directory\n"
     "  repl                         interactive Lua prompt (also: " RL_PROGNAME " alone)\n"
     "  plot FILE.h5 WHAT -o OUT     plot a run's output file: WHAT is energy, nodes,\n"
     "                               waveform, curvature or shape ('" RL_PROGNAME " plot --help')\n"
@@ -151,7 +250,9 @@ static void print_usage(FILE *out) {
     "\n"
     "Options:\n"
     "  -e CODE        execute the Lua string CODE (may be repeated)\n"
-    "  -i             enter the REPL after running SCRIPT and -e\n"
+    "  -i             enter the REPL after running SCRIPT and -e (also after an\n"
+    "                 error), with the script's top-level locals as globals\n"
+    "  --sandbox      as in 'run --sandbox'\n"
     "  -h, --help     show this text\n"
     "  -v, --version  show the versions of rodlab, Lua, HDF5 and readline\n"
     "  --             stop handling options\n"
@@ -342,6 +443,7 @@ static int runtool(lua_State *L, int argc, char **argv) {
 /* What to do, from [options] [SCRIPT] [name=value ...]. */
 typedef struct Plan {
   int interactive; /* -i */
+  int sandbox;     /* --sandbox */
   int hasexec;     /* some -e */
   int optend;      /* index after the last option */
   int script;      /* index of SCRIPT in argv, or 0 */
@@ -374,6 +476,8 @@ static int collectargs(int argc, char **argv, int first, int options, Plan *plan
       return EXIT_SUCCESS;
     } else if (strcmp(opt, "-i") == 0) {
       plan->interactive = 1;
+    } else if (strcmp(opt, "--sandbox") == 0) {
+      plan->sandbox = 1;
     } else if (strncmp(opt, "-e", 2) == 0) {
       if (opt[2] == '\0' && ++i >= argc)
         return usage_error("'%s' needs an argument", opt);
@@ -402,29 +506,54 @@ static int runexec(lua_State *L, char **argv, int optend) {
   return 1;
 }
 
+static void push_luadir(lua_State *L);
+
 /* Runs what plan says; returns the exit status. */
 static int runplan(lua_State *L, int argc, char **argv, const Plan *plan) {
-  int status;
+  int status, failed = 0; /* the exit status of what failed, if -i goes on */
   createargtable(L, argv, argc, plan->script);
   if (rl_lua_set_args(L, argc - plan->params, argv + plan->params) != 0) {
     rl_cli_report(L, RL_PROGNAME, LUA_ERRRUN);
     return EXIT_USAGE;
   }
-  if (!runexec(L, argv, plan->optend))
-    return failure();
-  if (plan->script) {
+  if (plan->sandbox) {
+    push_luadir(L);
+    rl_cli_sandbox(L, lua_tostring(L, -1));
+    lua_pop(L, 1);
+  }
+  if (!runexec(L, argv, plan->optend)) {
+    if (!plan->interactive)
+      return failure();
+    failed = failure();
+  }
+  if (plan->script && !failed) {
     const char *path = argv[plan->script];
     status = loadscript(L, path);
-    if (status == LUA_OK)
+    if (status == LUA_OK) {
+      if (plan->interactive)
+        keep_locals(L, 1);
       status = callchunk(L, argv + plan->params, argc - plan->params);
-    if (rl_cli_report(L, RL_PROGNAME, status) != LUA_OK)
-      return status == LUA_ERRFILE ? EXIT_FAILURE : failure();
+      if (plan->interactive)
+        keep_locals(L, 0);
+    }
+    if (rl_cli_report(L, RL_PROGNAME, status) != LUA_OK) {
+      if (!plan->interactive)
+        return status == LUA_ERRFILE ? EXIT_FAILURE : failure();
+      failed = status == LUA_ERRFILE ? EXIT_FAILURE : failure();
+    }
   }
-  if ((plan->script || plan->hasexec) && rl_lua_check_args_used(L) != 0) {
+  if (!failed && (plan->script || plan->hasexec) && rl_lua_check_args_used(L) != 0) {
     rl_cli_report(L, RL_PROGNAME, LUA_ERRRUN);
-    return EXIT_FAILURE;
+    if (!plan->interactive)
+      return EXIT_FAILURE;
+    failed = EXIT_FAILURE;
   }
-  if (plan->interactive || (!plan->script && !plan->hasexec))
+  if (plan->interactive) {
+    share_locals(L, failed != 0);
+    status = rl_cli_repl(L) == 0 || isatty(0) ? EXIT_SUCCESS : EXIT_FAILURE;
+    return failed ? failed : status;
+  }
+  if (!plan->script && !plan->hasexec)
     return rl_cli_repl(L) == 0 || isatty(0) ? EXIT_SUCCESS : EXIT_FAILURE;
   return EXIT_SUCCESS;
 }
@@ -476,9 +605,11 @@ static int dispatch(lua_State *L, int argc, char **argv) {
     return EXIT_SUCCESS;
   }
   if (cmd != NULL && strcmp(cmd, "run") == 0) {
-    if (argc < 3 || is_param(argv[2]))
+    int sandbox = argc > 2 && strcmp(argv[2], "--sandbox") == 0;
+    if (argc < 3 + sandbox || is_param(argv[2 + sandbox]))
       return usage_error("'%s' needs a script", cmd);
-    status = collectargs(argc, argv, 2, 0, &plan);
+    status = collectargs(argc, argv, 2 + sandbox, 0, &plan);
+    plan.sandbox = sandbox;
   } else if (cmd != NULL && strcmp(cmd, "repl") == 0) {
     if (argc > 2)
       return usage_error("'repl' takes no arguments (got '%s')", argv[2]);

@@ -4,6 +4,8 @@
 ** error prints a traceback and the session goes on. On a terminal, GNU
 ** readline edits the line and keeps a history in ~/.rodlab_history; Ctrl-C
 ** abandons the line being edited, or interrupts the running command.
+** Results are printed, and Tab completes, by the Lua module rodlab.repl,
+** which also gives the global 'help'.
 */
 #include <errno.h>
 #include <fcntl.h>
@@ -133,82 +135,27 @@ static void saveline(const char *line) {
 }
 
 /*
-** Tab completion of Lua names: "rodlab.ro" completes to the fields of the
-** table (or of a userdata's __index table) named before the last '.' or ':'.
+** Tab completion and the printing of results are rodlab.repl's (a Lua
+** module): the fields and methods of tables and rodlab objects, the
+** documented fields (sim.t, rod.length) included.
 */
 static lua_State *completionL = NULL;
+static const char repl_key = 'r';       /* registry: the rodlab.repl module, if loaded */
 static const char completion_key = 'c'; /* registry: the current matches */
 
-/* Walks from _G along a.b.c, through __index tables, without running code. */
-static int pushpath(lua_State *L, const char *path, size_t len) {
-  lua_pushglobaltable(L);
-  while (len > 0) {
-    size_t n = strcspn(path, ".:");
-    if (n > len)
-      n = len;
-    if (!lua_istable(L, -1) && !(luaL_getmetafield(L, -1, "__index") == LUA_TTABLE &&
-                                 (lua_remove(L, -2), 1)))
-      return 0;
-    lua_pushlstring(L, path, n);
-    lua_rawget(L, -2);
-    lua_remove(L, -2);
-    path += n;
-    len -= n;
-    if (len > 0) { /* skip the separator */
-      path++;
-      len--;
-    }
-  }
-  return 1;
-}
-
-/* Adds the string keys of the table on top that start with word. */
-static void addkeys(lua_State *L, int out, const char *head, size_t headlen,
-                    const char *word) {
-  size_t wlen = strlen(word);
-  lua_pushnil(L);
-  while (lua_next(L, -2)) {
-    lua_pop(L, 1);
-    if (lua_type(L, -1) == LUA_TSTRING) {
-      const char *k = lua_tostring(L, -1);
-      if (strncmp(k, word, wlen) == 0 && k[strspn(k, "abcdefghijklmnopqrstuvwxyz"
-                                                     "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_")] == '\0') {
-        lua_pushfstring(L, "%s%s", lua_pushlstring(L, head, headlen), k);
-        lua_remove(L, -2);
-        lua_rawseti(L, out, (lua_Integer)luaL_len(L, out) + 1);
-      }
-    }
-  }
+/* Pushes rodlab.repl's field name, or nil. */
+static int repl_field(lua_State *L, const char *name) {
+  if (lua_rawgetp(L, LUA_REGISTRYINDEX, &repl_key) != LUA_TTABLE) return lua_type(L, -1);
+  lua_getfield(L, -1, name);
+  lua_remove(L, -2);
+  return lua_type(L, -1);
 }
 
 /* completion_collect(text): the matches of text in a table, in the registry. */
 static int completion_collect(lua_State *L) {
-  const char *text = lua_tostring(L, 1);
-  size_t headlen = 0;
-  int out, depth;
-  for (const char *p = text; *p; p++)
-    if (*p == '.' || *p == ':')
-      headlen = (size_t)(p - text) + 1;
-  lua_newtable(L);
-  out = lua_gettop(L);
-  if (pushpath(L, text, headlen > 0 ? headlen - 1 : 0)) {
-    for (depth = 0; depth < 8; depth++) { /* the table, then its __index chain */
-      int t;
-      if (lua_istable(L, -1))
-        addkeys(L, out, text, headlen, text + headlen);
-      t = luaL_getmetafield(L, -1, "__index");
-      /* the bindings' __index is a C function with the method table as
-         its first upvalue */
-      if (t == LUA_TFUNCTION && lua_iscfunction(L, -1) && lua_getupvalue(L, -1, 1) != NULL) {
-        lua_remove(L, -2);
-        t = lua_type(L, -1);
-      }
-      if (t != LUA_TTABLE)
-        break;
-      lua_remove(L, -2);
-    }
-  }
-  lua_pushvalue(L, out);
+  if (repl_field(L, "complete") != LUA_TFUNCTION) return 0;
+  lua_pushvalue(L, 1);
+  lua_call(L, 1, 1);
   lua_rawsetp(L, LUA_REGISTRYINDEX, &completion_key);
   return 0;
 }
@@ -218,6 +165,8 @@ static char *completion_next(const char *text, int state) {
   char *match = NULL;
   int top = lua_gettop(L);
   if (state == 0) {
+    lua_pushnil(L);
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &completion_key);
     lua_pushcfunction(L, completion_collect);
     lua_pushstring(L, text);
     if (lua_pcall(L, 1, 0, 0) != LUA_OK)
@@ -363,22 +312,44 @@ static int loadline(lua_State *L) {
   return status;
 }
 
-/* Prints the values on the stack with the global 'print'. */
+/* Prints the values on the stack: by rodlab.repl.show (tables nested and
+   sorted), else with the global 'print'. */
 static void l_print(lua_State *L) {
   int n = lua_gettop(L);
   if (n > 0) {
     luaL_checkstack(L, LUA_MINSTACK, "too many results to print");
-    lua_getglobal(L, "print");
+    if (repl_field(L, "show") != LUA_TFUNCTION) {
+      lua_pop(L, 1);
+      lua_getglobal(L, "print");
+    }
     lua_insert(L, 1);
     if (lua_pcall(L, n, 0, 0) != LUA_OK)
       rl_cli_message(NULL, lua_pushfstring(L, "error calling 'print' (%s)", lua_tostring(L, -1)));
   }
 }
 
+/* require "rodlab.repl" (the session works without it, as plain Lua), and
+   its help as the global 'help' unless the script made one. */
+static int load_repl(lua_State *L) {
+  lua_getglobal(L, "require");
+  lua_pushliteral(L, "rodlab.repl");
+  lua_call(L, 1, 1);
+  lua_pushvalue(L, -1);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, &repl_key);
+  if (lua_getglobal(L, "help") == LUA_TNIL) {
+    lua_getfield(L, -2, "help");
+    lua_setglobal(L, "help");
+  }
+  return 0;
+}
+
 int rl_cli_repl(lua_State *L) {
   struct sigaction ign, oldsa;
   int status, failures = 0;
   use_readline = isatty(0);
+  lua_pushcfunction(L, load_repl);
+  if (lua_pcall(L, 0, 0, 0) != LUA_OK)
+    lua_pop(L, 1);
   if (use_readline) {
     init_readline(L);
     printf(RL_PROGNAME " %s (git %s), %s. Ctrl-C interrupts, Ctrl-D exits.\n",

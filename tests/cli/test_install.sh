@@ -17,6 +17,9 @@ where=$(env -u RODLAB_LUA_PATH "$prefix/bin/rodlab" -e 'print(package.searchpath
 check "the installed program's Lua library is the installed one ($where)" \
   test "$where" = "$prefix/bin/../share/rodlab/lua/rodlab/plot.lua"
 
+echo 'help(rodlab.sim)' | env -u RODLAB_LUA_PATH "$prefix/bin/rodlab" >"$tmp/out" 2>&1
+check "the installed REPL's help reads the installed docs" has out "rodlab.sim{ rods = { rod, ... }"
+
 # Code in the working directory is not picked up unless asked for.
 echo 'print("RAN FROM CWD")' >evil.lua
 echo 'print("RAN FROM CWD")' >plot.lua

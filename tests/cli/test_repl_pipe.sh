@@ -66,6 +66,39 @@ input 'k2'
 repl -i "$tmp/script.lua" k=21
 check "-i keeps the script's globals and parameters" eval 'test "$status" -eq 0 && line 1 42'
 
+cat >"$tmp/locals.lua" <<'EOF'
+local rod = rodlab.rod{ n = 5, ds = 0.1 }
+local sim = rodlab.sim{ rods = { rod }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+sim:step(rodlab.arg("steps", 2))
+local n = 1
+local n = 2
+if rodlab.arg("fail", false) then local where = "inside"; error("failed here") end
+local after = "end"
+EOF
+input 'sim.steps, rod.n, n, after'
+repl -i "$tmp/locals.lua" steps=3
+check "-i: the script's locals are globals in the REPL" eval 'test "$status" -eq 0 && line 1 "3	5	2	end"'
+check "-i says which locals it kept" has err "the script's locals are globals: after, n, rod, sim"
+input 'sim.steps, where, after' 'print("still here")'
+repl -i "$tmp/locals.lua" fail=true
+check "-i: after an error the REPL opens, with the locals at the error" \
+  eval 'line 1 "2	inside	nil" && line 2 "still here"'
+check "... after printing the error" eval 'has err "locals.lua:6: failed here" && has err "the REPL after the error"'
+check "... and the exit status is the script's" test "$status" -eq 1
+
+input 'rod = rodlab.rod{ n = 5, ds = 0.1 }' 'rod:moduli()' '{ 1, "two", { x = 3 } }' 'rod'
+repl
+check "tables print as tables" \
+  eval 'line 1 "{ a1 = 0.0035, a2 = 0.0035, a3 = 0.0035, b1 = 0.8, b2 = 0.8, b3 = 0.8 }" && line 2 "{ 1, \"two\", { x = 3 } }"'
+check "objects print as tostring does" eval 'line 3 "rodlab.rod: 5 nodes, ds = 0.1, Omega = (0, 0, 0), 0 tether(s)"'
+
+input 'help(rodlab.sim)' 'help' 'help("sim.t")'
+repl
+check "help(rodlab.sim) prints the documented signature" \
+  has out "rodlab.sim{ rods = { rod, ... }, mu = MU, eps = EPS, dt = DT [, threads = N] } -> sim"
+check "help alone lists the topics" has out "help(x) or help(\"name\") shows the signature"
+check "help of a field" has out '`sim.t` (s)'
+
 input 'print("x")'
 repl repl
 check "'rodlab repl' reads the pipe too" eval 'test "$status" -eq 0 && line 1 x'

@@ -97,6 +97,16 @@ sleep 0.3
 line "()"
 check "Tab completes a method of a rod" showsline "100"
 
+keys "print('len ' .. r.len" Tab
+sleep 0.3
+line ")"
+check "Tab completes a field that C computes (rod.length)" showsline "len 9.9"
+keys "print('t ' .. s.st" Tab Tab
+sleep 0.3
+check "Tab lists the field and the method (sim.steps, sim.step)" eval 'screen | grep -q "s\.step  *s\.steps"'
+keys "eps)" Enter
+sleep 0.3
+
 line "print('history ' .. 'one')"
 showsline "history one" >/dev/null
 keys Up
