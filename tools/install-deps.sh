@@ -3,7 +3,7 @@
 set -euo pipefail
 
 packages=(gcc make cmake pkg-config lua5.4 liblua5.4-dev libhdf5-dev hdf5-tools
-          libreadline-dev gnuplot-nox tmux)
+          libreadline-dev gnuplot-nox tmux valgrind)
 
 missing=()
 for p in "${packages[@]}"; do

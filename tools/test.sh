@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The full test suite: a Release build and an ASan+UBSan build, each through ctest.
+# The full test suite: a Release build and an ASan+UBSan build, each through
+# ctest, then the robustness tests under valgrind (tools/valgrind.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/install-deps.sh
@@ -15,3 +16,5 @@ cmake --build build-asan -j"$jobs"
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
    ctest --output-on-failure -j"$jobs")
+
+tools/valgrind.sh build-valgrind

@@ -135,7 +135,9 @@ static int s_step(lua_State *L) {
   lsim *s = check_lsim(L, 1);
   lua_Integer n = luaL_optinteger(L, 2, 1);
   if (n < 0) return luaL_error(L, "%s: the number of steps must be >= 0, got %I", fn, n);
-  if (n > LONG_MAX) return luaL_error(L, "%s: %I steps are too many", fn, n);
+  if (n > LONG_MAX - rl_sim_steps(s->sim))
+    return luaL_error(L, "%s: %I steps would take the step count past %I", fn, n,
+                      (lua_Integer)LONG_MAX);
   lua_State *prev;
   int old = enter(L, s, fn, 0, &prev);
   rl_err err;
@@ -169,23 +171,28 @@ static int s_energy(lua_State *L) {
   return 2;
 }
 
-/* Per rod { {x,y,z}, ... } of u (which = 0) or omega (which = 1). */
+/* Per rod { {x,y,z}, ... } of u (which = 0) or omega (which = 1). The
+   values and the rods' sizes are copied while the sim is held: an Omega
+   function may close the sim, which then goes at leave. */
 static int push_flow(lua_State *L, const char *fn, int which) {
   lsim *s = check_lsim(L, 1);
+  size_t nr = rl_sim_nrods(s->sim), nodes = rl_sim_nodes(s->sim);
+  size_t *n = lua_newuserdatauv(L, nr * sizeof *n, 0);
+  for (size_t i = 0; i < nr; i++) n[i] = rl_rod_n(rl_sim_rod(s->sim, i));
+  double *copy = lua_newuserdatauv(L, 3 * nodes * sizeof *copy, 0);
   rl_err err;
   lua_State *prev;
   int old = enter(L, s, fn, 1, &prev);
   const double *v = which ? rl_sim_angular_velocities(s->sim, &err)
                           : rl_sim_velocities(s->sim, &err);
+  if (v) memcpy(copy, v, 3 * nodes * sizeof *copy);
   leave(L, s, old, prev);
   if (!v) return rl_lua_error(L, fn, &err);
-  rl_sim *sim = s->sim;
-  size_t nr = rl_sim_nrods(sim);
+  v = copy;
   lua_createtable(L, (int)nr, 0);
   for (size_t i = 0; i < nr; i++) {
-    size_t n = rl_rod_n(rl_sim_rod(sim, i));
-    lua_createtable(L, (int)n, 0);
-    for (size_t k = 0; k < n; k++) {
+    lua_createtable(L, (int)n[i], 0);
+    for (size_t k = 0; k < n[i]; k++) {
       lua_createtable(L, 3, 0);
       for (int c = 0; c < 3; c++) {
         lua_pushnumber(L, v[3 * k + c]);
@@ -193,7 +200,7 @@ static int push_flow(lua_State *L, const char *fn, int which) {
       }
       lua_rawseti(L, -2, (lua_Integer)k + 1);
     }
-    v += 3 * n;
+    v += 3 * n[i];
     lua_rawseti(L, -2, (lua_Integer)i + 1);
   }
   if (nr == 1) lua_rawgeti(L, -1, 1); /* one rod: its nodes directly */

@@ -62,6 +62,15 @@ do
   check(tostring(s2) == "rodlab.sim (closed)", "closed in an Omega function")
   getmetatable(s2).__gc(s2)
   err(function() s2:step(1) end, "closed sim")
+  for _, query in ipairs{ "velocities", "angular_velocities", "energy" } do
+    local r3 = rodlab.rod{ n = 10, ds = 0.1 }
+    local s3
+    r3:intrinsic(function() if s3 then s3:close() end; return 0, 0, 0 end)
+    s3 = new_sim{ r3 }
+    local res = s3[query](s3)
+    check(type(res) == "table" and next(res) ~= nil and tostring(s3) == "rodlab.sim (closed)",
+          "sim:" .. query .. " whose Omega closes the sim returns what it computed")
+  end
 end
 
 -- the state that evaluates a rod is the one of the call: a coroutine that
