@@ -6,7 +6,7 @@
 ** the file and the object in err. A file is not trusted: it reaches no
 ** other file (external links, external storage and virtual datasets are
 ** refused, filter plugins are not loaded), and its global heap collections
-** are checked before HDF5 parses them (docs/output.md, "Corrupted files").
+** are checked before HDF5 parses them (docs/output.md, "Corrupted and crafted files").
 */
 #ifndef RL_H5READ_H
 #define RL_H5READ_H
