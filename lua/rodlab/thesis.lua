@@ -94,6 +94,11 @@ end
 local function run(sim, opts)
   local t0 = thesis.now()
   local ok, why = pcall(sim.run, sim, opts)
+  -- a run that went wrong is a result; a mistake of the script (an unread
+  -- parameter, a bad option) is not
+  if not ok and not tostring(why):find("sim:run: run went unstable", 1, true) then
+    error(why, 0)
+  end
   return { ok = ok, reason = ok and tostring(why) or nil, error = not ok and tostring(why) or nil,
            wall = thesis.now() - t0 }
 end

@@ -256,6 +256,29 @@ static void now_utc(char buf[32]) {
   strftime(buf, 32, "%Y-%m-%dT%H:%M:%SZ", gmtime_r(&now, &tm));
 }
 
+/* ---------- groups ---------- */
+
+/*
+** Links and attributes stay in their object's header ("compact"), not in a
+** fractal heap and a B-tree: fewer structures for a kill to tear, and for a
+** corrupted file to crash HDF5 1.10.8 with (its dense-link code did, on
+** mutated files of ours: tests/test_h5_fuzz.c).
+*/
+#define COMPACT_MAX 1000
+
+static int set_compact(hid_t plist) {
+  return H5Pset_link_phase_change(plist, COMPACT_MAX, COMPACT_MAX - 1) < 0 ||
+         H5Pset_attr_phase_change(plist, COMPACT_MAX, COMPACT_MAX - 1) < 0 ? -1 : 0;
+}
+
+static hid_t group_create(hid_t loc, const char *name) {
+  hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE), g = -1;
+  if (gcpl >= 0 && set_compact(gcpl) == 0)
+    g = H5Gcreate2(loc, name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  if (gcpl >= 0) H5Pclose(gcpl);
+  return g;
+}
+
 /* ---------- extendible datasets ---------- */
 
 /*
@@ -366,7 +389,7 @@ static int series_truncate(hid_t d, hsize_t len) {
 
 /* Energy datasets bend..total under group `energy` of loc. */
 static int energy_create(hid_t loc, hid_t ids[NCOMP], rl_units u) {
-  hid_t g = H5Gcreate2(loc, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t g = group_create(loc, "energy");
   if (g < 0) return -1;
   int rc = 0;
   for (int c = 0; c < NCOMP && rc == 0; c++) {
@@ -561,7 +584,7 @@ static const struct {
 };
 
 static int changes_create(hid_t rod_group, rod_out *r) {
-  hid_t g = H5Gcreate2(rod_group, "changes", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t g = group_create(rod_group, "changes");
   if (g < 0) return -1;
   int rc = attr_string(g, "contents", "the rod's parameters from each step on at which they "
                        "changed; row 0 holds those at the start of the file's first run");
@@ -750,9 +773,9 @@ static int write_run(rl_h5 *h, long k, rl_sim *sim, const rl_h5_meta *meta,
   char name[32], created[32];
   now_utc(created);
   snprintf(name, sizeof name, "runs/%ld", k);
-  h->run = H5Gcreate2(h->file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  h->run = group_create(h->file, name);
   if (h->run < 0) return -1;
-  hid_t g = H5Gcreate2(h->run, "params", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t g = group_create(h->run, "params");
   if (g < 0) return -1;
   int rc = write_params(g, meta);
   H5Gclose(g);
@@ -964,7 +987,7 @@ static int create_rod(rl_h5 *h, size_t i, const rl_rod *rod, long long step) {
   rod_out *r = &h->rods[i];
   char name[32];
   snprintf(name, sizeof name, "rod%zu", i + 1);
-  hid_t g = H5Gcreate2(h->file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t g = group_create(h->file, name);
   if (g < 0) return -1;
   const hsize_t vec[2] = {r->n, 3}, mat[3] = {r->n, 3, 3}, seg[2] = {r->n - 1, 4};
   int rc = -1;
@@ -1038,7 +1061,7 @@ static int create_outside(rl_h5 *h, rl_sim *sim) {
                                   RL_Q_ANGULAR_VELOCITY, RL_Q_POWER};
   int rc = 0;
   if (h->has_work) {
-    hid_t g = H5Gcreate2(h->file, "work", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t g = group_create(h->file, "work");
     for (int c = 0; c < NWORK && g >= 0; c++)
       if ((h->work[c] = series_create(g, work_names[c], H5T_IEEE_F64LE, 1, NULL,
                                       rl_units_label(h->units, work_quantities[c]),
@@ -1048,7 +1071,7 @@ static int create_outside(rl_h5 *h, rl_sim *sim) {
     H5Gclose(g);
   }
   if (rc == 0 && K > 0) {
-    hid_t g = H5Gcreate2(h->file, "reactions", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t g = group_create(h->file, "reactions");
     if (g < 0) return -1;
     rc = reaction_attrs(g, sim, K);
     for (int c = 0; rc == 0 && c < NREACT; c++)
@@ -1059,7 +1082,7 @@ static int create_outside(rl_h5 *h, rl_sim *sim) {
     H5Gclose(g);
   }
   if (rc == 0 && (h->more & RL_H5_FORCES)) {
-    hid_t g = H5Gcreate2(h->file, "power", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t g = group_create(h->file, "power");
     for (int c = 0; c < 3 && g >= 0; c++)
       if ((h->power[c] = series_create(g, power_names[c], H5T_IEEE_F64LE, 1, NULL,
                                        rl_units_label(h->units, RL_Q_POWER), RECORD_ROWS)) < 0)
@@ -1170,7 +1193,10 @@ static int create_new(rl_h5 *h, rl_h5_mode mode, rl_sim *sim, const rl_h5_meta *
     goto out;
   }
   hid_t fapl = writer_fapl(0);
-  if (fapl >= 0) h->file = H5Fcreate(h->part, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  hid_t fcpl = H5Pcreate(H5P_FILE_CREATE); /* the root group, as group_create's */
+  if (fapl >= 0 && fcpl >= 0 && set_compact(fcpl) == 0)
+    h->file = H5Fcreate(h->part, H5F_ACC_TRUNC, fcpl, fapl);
+  if (fcpl >= 0) H5Pclose(fcpl);
   if (fapl >= 0) H5Pclose(fapl);
   if (h->file < 0) {
     rl_h5_fail(err, NULL, "cannot create output file '%s'", path);
@@ -1181,7 +1207,7 @@ static int create_new(rl_h5 *h, rl_h5_mode mode, rl_sim *sim, const rl_h5_meta *
   const long long step = rl_sim_steps(sim);
   hid_t runs = -1;
   if (write_sim_attrs(h->file, sim, meta) < 0 ||
-      (runs = H5Gcreate2(h->file, "runs", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT)) < 0 ||
+      (runs = group_create(h->file, "runs")) < 0 ||
       write_run(h, 1, sim, meta, mode) < 0 ||
       H5Lcreate_hard(h->file, "runs/1/params", h->file, "params", H5P_DEFAULT,
                      H5P_DEFAULT) < 0) {

@@ -102,7 +102,8 @@ static int load_all(lua_State *L) {
 static int load_callback(void *ctx, size_t n, const double *x, double t, double *out,
                          rl_err *err) {
   struct rl_lua_cb *cb = ctx;
-  lua_State *L = cb->r->L;
+  lua_State *L = cb->r->caller->L;
+  if (!L) return rl_err_set(err, RL_ECALLBACK, "a load function was called outside a Lua call");
   if (!lua_checkstack(L, 8)) return rl_err_set(err, RL_ECALLBACK, "Lua stack overflow");
   load_call c = {cb, n, x, t, out};
   lua_pushcfunction(L, load_all);
@@ -112,7 +113,8 @@ static int load_callback(void *ctx, size_t n, const double *x, double t, double 
 
 static int motor_callback(void *ctx, double t, double *value, rl_err *err) {
   struct rl_lua_cb *cb = ctx;
-  lua_State *L = cb->r->L;
+  lua_State *L = cb->r->caller->L;
+  if (!L) return rl_err_set(err, RL_ECALLBACK, "a motor function was called outside a Lua call");
   if (!lua_checkstack(L, 3)) return rl_err_set(err, RL_ECALLBACK, "Lua stack overflow");
   lua_rawgeti(L, LUA_REGISTRYINDEX, cb->ref);
   lua_pushnumber(L, t);

@@ -28,8 +28,11 @@ typedef struct lsim {
   int close_pending;
 } lsim;
 
+static void sim_free(lua_State *L, lsim *s, int idx);
+
 static lsim *check_lsim(lua_State *L, int idx) {
   lsim *s = luaL_checkudata(L, idx, RL_SIM_MT);
+  if (s->sim && s->close_pending && s->state == IDLE) sim_free(L, s, idx); /* see settle */
   if (!s->sim) luaL_error(L, "attempt to use a closed sim");
   return s;
 }
@@ -38,18 +41,6 @@ rl_sim *rl_lua_checksim(lua_State *L, int idx) { return check_lsim(L, idx)->sim;
 
 /* The rods table of the sim at idx, pushed. */
 static void push_rods(lua_State *L, int idx) { lua_getiuservalue(L, idx, 1); }
-
-/* Before C evaluates any Omega callback: which Lua state runs it. */
-static void bind_rods(lua_State *L, int idx) {
-  push_rods(L, idx);
-  lua_Integer n = (lua_Integer)lua_rawlen(L, -1);
-  for (lua_Integer i = 1; i <= n; i++) {
-    lua_rawgeti(L, -1, i);
-    ((rl_lrod *)lua_touserdata(L, -1))->L = L;
-    lua_pop(L, 1);
-  }
-  lua_pop(L, 1);
-}
 
 static void sim_free(lua_State *L, lsim *s, int idx) {
   rl_sim_free(s->sim);
@@ -69,21 +60,30 @@ static void sim_free(lua_State *L, lsim *s, int idx) {
 
 /*
 ** Enter a method that may evaluate the rods (allowed from IDLE, and for a
-** query also from STOP); returns the state to go back to with leave.
+** query also from STOP), whose Omega functions then run in L; returns the
+** state to go back to with leave, and in *prev the state to give back to
+** rl_lua_leave.
 */
-static int enter(lua_State *L, lsim *s, const char *fn, int query) {
+static int enter(lua_State *L, lsim *s, const char *fn, int query, lua_State **prev) {
   if (s->state == BUSY || (s->state == STOP && !query))
     luaL_error(L, "%s: not allowed inside the sim's own %s function", fn,
                s->state == BUSY ? "Omega" : "stop");
   int old = s->state;
   s->state = BUSY;
-  bind_rods(L, 1);
+  *prev = rl_lua_enter(L);
   return old;
 }
 
-static void leave(lua_State *L, lsim *s, int old) {
+static void leave(lua_State *L, lsim *s, int old, lua_State *prev) {
+  rl_lua_leave(L, prev);
   s->state = old;
-  if (old == IDLE && s->close_pending) sim_free(L, s, 1);
+}
+
+/* A close asked for during a call (by the sim's own Omega or stop function)
+   happens once the call has made its results: what they are made of is the
+   sim's. A call that fails leaves it to the next use of the sim, or its __gc. */
+static void settle(lua_State *L, lsim *s) {
+  if (s->state == IDLE && s->close_pending) sim_free(L, s, 1);
 }
 
 static const char *const sim_keys[] = {"rods", "mu", "eps", "dt", "threads", "method", "rtol",
@@ -240,13 +240,17 @@ static int s_step(lua_State *L) {
   lsim *s = check_lsim(L, 1);
   lua_Integer n = luaL_optinteger(L, 2, 1);
   if (n < 0) return luaL_error(L, "%s: the number of steps must be >= 0, got %I", fn, n);
-  if (n > LONG_MAX) return luaL_error(L, "%s: %I steps are too many", fn, n);
-  int old = enter(L, s, fn, 0);
+  if (n > LONG_MAX - rl_sim_steps(s->sim))
+    return luaL_error(L, "%s: %I steps would take the step count past %I", fn, n,
+                      (lua_Integer)LONG_MAX);
+  lua_State *prev;
+  int old = enter(L, s, fn, 0, &prev);
   rl_err err;
   int rc = rl_sim_step(s->sim, (long)n, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   lua_settop(L, 1);
+  settle(L, s);
   return 1;
 }
 
@@ -259,9 +263,10 @@ static int s_energy(lua_State *L) {
   rl_energy *per = lua_newuserdatauv(L, nr * sizeof *per, 0);
   rl_energy tot;
   rl_err err;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   int rc = rl_sim_energy(s->sim, &tot, per, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   rl_lua_push_energy(L, &tot);
   lua_createtable(L, (int)nr, 0);
@@ -269,6 +274,7 @@ static int s_energy(lua_State *L) {
     rl_lua_push_energy(L, &per[i]);
     lua_rawseti(L, -2, (lua_Integer)i + 1);
   }
+  settle(L, s);
   return 2;
 }
 
@@ -316,15 +322,17 @@ static int push_flow(lua_State *L, const char *fn, int which) {
   rl_err err;
   rl_sim_parts pt;
   const double *v = NULL;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   if (parts)
     v = rl_sim_velocity_parts(s->sim, &pt, &err) ? NULL : which ? pt.w_force : pt.u_force;
   else
     v = which ? rl_sim_angular_velocities(s->sim, &err) : rl_sim_velocities(s->sim, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (!v) return rl_lua_error(L, fn, &err);
   if (!parts) {
     push_nodes(L, s->sim, v);
+    settle(L, s);
     return 1;
   }
   lua_createtable(L, 0, 2);
@@ -332,6 +340,7 @@ static int push_flow(lua_State *L, const char *fn, int which) {
   lua_setfield(L, -2, "force");
   push_nodes(L, s->sim, which ? pt.w_torque : pt.u_torque);
   lua_setfield(L, -2, "torque");
+  settle(L, s);
   return 1;
 }
 
@@ -360,9 +369,10 @@ static int s_reactions(lua_State *L) {
   rl_err err;
   size_t n;
   const rl_reaction *re;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   int rc = rl_sim_reactions(s->sim, &re, &n, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   lua_createtable(L, (int)n, 0);
   for (size_t i = 0; i < n; i++) {
@@ -383,6 +393,7 @@ static int s_reactions(lua_State *L) {
     lua_setfield(L, -2, "power");
     lua_rawseti(L, -2, (lua_Integer)i + 1);
   }
+  settle(L, s);
   return 1;
 }
 
@@ -393,9 +404,10 @@ static int s_work(lua_State *L) {
   lsim *s = check_lsim(L, 1);
   rl_err err;
   rl_sim_work w;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   int rc = rl_sim_work_get(s->sim, &w, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   const struct { const char *k; double v; } f[] = {
     {"load_power", w.load_power}, {"motor_power", w.motor_power}, {"dissipation", w.dissipation},
@@ -405,6 +417,7 @@ static int s_work(lua_State *L) {
     lua_pushnumber(L, f[i].v);
     lua_setfield(L, -2, f[i].k);
   }
+  settle(L, s);
   return 1;
 }
 
@@ -414,15 +427,17 @@ static int s_forces(lua_State *L) {
   const char *fn = "sim:forces";
   lsim *s = check_lsim(L, 1);
   rl_err err;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   const double *g = rl_sim_forces(s->sim, &err), *m = g ? rl_sim_torques(s->sim, &err) : NULL;
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (!m) return rl_lua_error(L, fn, &err);
   lua_createtable(L, 0, 2);
   push_nodes(L, s->sim, g);
   lua_setfield(L, -2, "g");
   push_nodes(L, s->sim, m);
   lua_setfield(L, -2, "m");
+  settle(L, s);
   return 1;
 }
 
@@ -432,9 +447,10 @@ static int s_power(lua_State *L) {
   lsim *s = check_lsim(L, 1);
   rl_err err;
   double P, pg, pm;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   int rc = rl_sim_power(s->sim, &P, &pg, &pm, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   lua_pushnumber(L, P);
   lua_createtable(L, 0, 2);
@@ -442,6 +458,7 @@ static int s_power(lua_State *L) {
   lua_setfield(L, -2, "force");
   lua_pushnumber(L, pm);
   lua_setfield(L, -2, "torque");
+  settle(L, s);
   return 2;
 }
 
@@ -471,12 +488,14 @@ static int s_flow(lua_State *L) {
     lua_pop(L, 1);
   }
   rl_err err;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   int rc = rl_sim_flow_at(s->sim, n, buf, u, w, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   push_triples(L, u, n);
   push_triples(L, w, n);
+  settle(L, s);
   return 2;
 }
 
@@ -487,9 +506,10 @@ static int s_mobility(lua_State *L) {
   lsim *s = check_lsim(L, 1);
   rl_err err;
   double cond, lo, hi;
-  int old = enter(L, s, fn, 1);
+  lua_State *prev;
+  int old = enter(L, s, fn, 1, &prev);
   int rc = rl_sim_mobility_condition(s->sim, &cond, &lo, &hi, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   lua_createtable(L, 0, 3);
   lua_pushnumber(L, cond);
@@ -498,6 +518,7 @@ static int s_mobility(lua_State *L) {
   lua_setfield(L, -2, "min");
   lua_pushnumber(L, hi);
   lua_setfield(L, -2, "max");
+  settle(L, s);
   return 1;
 }
 
@@ -676,7 +697,7 @@ static int s_run(lua_State *L) {
   stop.s = s;
   rl_err err;
   if (rl_run_check(s->sim, &o, &err)) return rl_lua_error(L, fn, &err);
-  rl_lua_warn_unread_args(L);
+  rl_lua_check_args_read(L, fn);
   rl_sink sink;
   if (output) {
     rl_h5_meta meta;
@@ -698,10 +719,11 @@ static int s_run(lua_State *L) {
     o.sink = &sink;
     stop.out = h;
   }
-  int old = enter(L, s, fn, 0);
+  lua_State *prev;
+  int old = enter(L, s, fn, 0, &prev);
   rl_run_result res;
   int rc = rl_run(s->sim, &o, &res, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc)
     return luaL_error(L, "%s: %s%s%s", fn, err.msg, output ? "; output kept in " : "",
                       output ? output : "");
@@ -713,6 +735,7 @@ static int s_run(lua_State *L) {
   lua_setfield(L, -2, "t");
   lua_pushnumber(L, res.wall);
   lua_setfield(L, -2, "wall");
+  settle(L, s);
   return 2;
 }
 
@@ -725,14 +748,16 @@ static int s_restore(lua_State *L) {
   const char *path = luaL_checkstring(L, 2);
   lua_Integer record =
       lua_isnoneornil(L, 3) ? 0 : rl_lua_checkrange(L, 3, fn, "the record", 1, 1, LONG_MAX);
-  int old = enter(L, s, fn, 0);
+  lua_State *prev;
+  int old = enter(L, s, fn, 0, &prev);
   rl_err err;
   long restored;
   int rc = rl_h5_restore(s->sim, path, record > 0 ? (long)record - 1 : -1, &restored, &err);
-  leave(L, s, old);
+  leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
   lua_settop(L, 1);
   lua_pushinteger(L, restored);
+  settle(L, s);
   return 2;
 }
 
