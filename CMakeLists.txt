@@ -10,6 +10,7 @@ endif()
 
 option(RL_NATIVE "Compile for this machine's CPU (-march=native)" ON)
 option(RL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RL_MPI "Build with MPI: sweeps over ranks, Stokes sums distributed over ranks" OFF)
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
@@ -17,6 +18,9 @@ pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
 find_library(READLINE_LIB readline REQUIRED)
+if(RL_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+endif()
 
 # The compiler options of every rodlab target (and of no one else's).
 add_library(rodlab_options INTERFACE)
@@ -47,6 +51,10 @@ add_library(rodlab_core STATIC ${RL_CORE_SOURCES})
 target_include_directories(rodlab_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(rodlab_core PUBLIC rodlab_options hdf5::hdf5 Threads::Threads m)
 add_dependencies(rodlab_core rl_version)
+if(RL_MPI)
+  target_compile_definitions(rodlab_core PUBLIC RL_HAVE_MPI)
+  target_link_libraries(rodlab_core PUBLIC MPI::MPI_C)
+endif()
 
 # The Lua 5.4 binding: one file per object.
 file(GLOB RL_LUA_SOURCES CONFIGURE_DEPENDS src/lua/*.c)

@@ -9,7 +9,9 @@
 ** (i's terms only), beyond it symmetrically, adding j's terms to the row's
 ** own partial sum P[I][j]. The final sum over I of P[I][j] runs in I order,
 ** and which thread runs a row does not matter, so u and w are bit-identical
-** for any thread count.
+** for any thread count. Split into parts (consecutive row blocks, e.g.
+** one per MPI rank), the same sum runs in the same order: each part folds
+** its rows onto the carry of the parts before it.
 */
 #include "kernel/stokes_fast.h"
 #include "util/vec3.h"
@@ -95,6 +97,8 @@ struct rl_stokes {
   size_t n, npad, bs, nb;
   double eps, mu;
   double *u, *w;
+  size_t b0, b1;      /* a part's blocks (rl_stokes_part_rows) */
+  double *carry;      /* and its carry (rl_stokes_part_fold) */
   alignas(ALIGN) atomic_size_t rows_done;
 };
 
@@ -183,17 +187,24 @@ static void run_row(const rl_stokes *s, size_t I) {
   }
 }
 
+/* Component c at node j of the rows I0 <= I < I1 added to sum, in I order:
+   the one summation order of every split of the sums. */
+static double fold(const rl_stokes *s, int c, size_t j, size_t I0, size_t I1, double sum) {
+  for (size_t I = I0; I < I1; I++) sum += s->part[(I * NOUT + (size_t)c) * s->cap + j];
+  return sum;
+}
+
+/* First node of block J (n for J = nb). */
+static size_t block_start(const rl_stokes *s, size_t J) {
+  return J * s->bs < s->n ? J * s->bs : s->n;
+}
+
 /* u, w of the nodes of block J: the sum over rows I <= J of P[I] in I order. */
 static void reduce_block(const rl_stokes *s, size_t J) {
-  const size_t j0 = J * s->bs, j1 = j0 + s->bs < s->n ? j0 + s->bs : s->n;
-  const double mu = s->mu;
+  const size_t j0 = block_start(s, J), j1 = block_start(s, J + 1);
   for (int c = 0; c < NOUT; c++) {
     double *out = c < WX ? s->u + c : s->w + (c - WX);
-    for (size_t j = j0; j < j1; j++) {
-      double sum = 0;
-      for (size_t I = 0; I <= J; I++) sum += s->part[(I * NOUT + (size_t)c) * s->cap + j];
-      out[3 * j] = sum / mu;
-    }
+    for (size_t j = j0; j < j1; j++) out[3 * j] = fold(s, c, j, 0, J + 1, 0) / s->mu;
   }
 }
 
@@ -244,9 +255,9 @@ void rl_stokes_free(rl_stokes *s) {
   free(s);
 }
 
-int rl_stokes_eval(rl_stokes *s, size_t n, const double *x, const double *g,
-                   const double *m, double eps, double mu, double *u, double *w,
-                   rl_err *err) {
+/* Copy the input into the SoA arrays and set up the job of n nodes. */
+static int load(rl_stokes *s, size_t n, const double *x, const double *g, const double *m,
+                double eps, double mu, double *u, double *w, rl_err *err) {
   if (n > s->nmax || n < 1)
     return rl_err_set(err, RL_EINVAL, "Stokes sum of %zu nodes, made for 1..%zu", n, s->nmax);
   const size_t cap = s->cap, npad = padded(n);
@@ -266,6 +277,83 @@ int rl_stokes_eval(rl_stokes *s, size_t n, const double *x, const double *g,
   s->mu = mu;
   s->u = u;
   s->w = w;
+  return RL_OK;
+}
+
+int rl_stokes_eval(rl_stokes *s, size_t n, const double *x, const double *g,
+                   const double *m, double eps, double mu, double *u, double *w,
+                   rl_err *err) {
+  int rc = load(s, n, x, g, m, eps, mu, u, w, err);
+  if (rc) return rc;
   atomic_store_explicit(&s->rows_done, 0, memory_order_relaxed);
   return rl_pool_run(s->pool, s->nb + (s->nb < NRED ? s->nb : NRED), stokes_task, s, err);
+}
+
+/* ---------- the sums split into parts (stokes_fast.h) ---------- */
+
+/* Blocks [*b0, *b1) of part p of np: the cumulative cost of the rows (the
+   source groups each target meets) cut into np nearly equal shares. */
+static void split_blocks(size_t n, int np, int p, size_t *b0, size_t *b1) {
+  const size_t npad = padded(n), bs = block_size(n), nb = (npad + bs - 1) / bs;
+  unsigned long long total = 0, cost[NBMAX + 1];
+  cost[0] = 0;
+  for (size_t I = 0; I < nb; I++) {
+    for (size_t i = I * bs; i < (I + 1) * bs && i < n; i++) total += npad - i / VL * VL;
+    cost[I + 1] = total;
+  }
+  size_t cut[2];
+  for (int k = 0; k < 2; k++) { /* the first block whose start reaches share p + k */
+    unsigned long long want = total * (unsigned long long)(p + k) / (unsigned long long)np;
+    size_t b = 0;
+    while (b < nb && cost[b] < want) b++;
+    cut[k] = b;
+  }
+  *b0 = cut[0];
+  *b1 = cut[1];
+}
+
+void rl_stokes_split(size_t n, int nparts, int part, size_t *j0, size_t *j1) {
+  size_t b0, b1, bs = block_size(n);
+  split_blocks(n, nparts, part, &b0, &b1);
+  *j0 = b0 * bs < n ? b0 * bs : n;
+  *j1 = b1 * bs < n ? b1 * bs : n;
+}
+
+static void part_row_task(void *ctx, size_t t) {
+  rl_stokes *s = ctx;
+  run_row(s, s->b0 + t);
+}
+
+int rl_stokes_part_rows(rl_stokes *s, size_t n, const double *x, const double *g,
+                        const double *m, double eps, double mu, int nparts, int part,
+                        double *u, double *w, rl_err *err) {
+  if (nparts < 1 || part < 0 || part >= nparts)
+    return rl_err_set(err, RL_EINVAL, "part %d of %d parts", part, nparts);
+  int rc = load(s, n, x, g, m, eps, mu, u, w, err);
+  if (rc) return rc;
+  split_blocks(n, nparts, part, &s->b0, &s->b1);
+  return rl_pool_run(s->pool, s->b1 - s->b0, part_row_task, s, err);
+}
+
+/* Fold task t: the nodes of block b0 + t. */
+static void part_fold_task(void *ctx, size_t t) {
+  rl_stokes *s = ctx;
+  const size_t J = s->b0 + t, j0 = block_start(s, J), j1 = block_start(s, J + 1);
+  const size_t first = block_start(s, s->b0);
+  for (size_t j = j0; j < j1; j++) {
+    double *carry = s->carry + NOUT * (j - first);
+    if (J < s->b1) { /* this part's own nodes: the sum is complete */
+      for (int c = 0; c < NOUT; c++) {
+        double *out = c < WX ? s->u + c : s->w + (c - WX);
+        out[3 * j] = fold(s, c, j, s->b0, J + 1, s->b0 ? carry[c] : 0) / s->mu;
+      }
+    } else {
+      for (int c = 0; c < NOUT; c++) carry[c] = fold(s, c, j, s->b0, s->b1, s->b0 ? carry[c] : 0);
+    }
+  }
+}
+
+int rl_stokes_part_fold(rl_stokes *s, double *carry, rl_err *err) {
+  s->carry = carry;
+  return rl_pool_run(s->pool, s->nb - s->b0, part_fold_task, s, err);
 }

@@ -30,6 +30,8 @@ struct rl_sim {
   rl_pool *pool;
   rl_stokes *stokes;
   rl_sums sums;
+  rl_sums_hook hook;         /* or NULL */
+  void *hook_ctx;
   size_t chunk;              /* nodes per task of the update */
   double t;
   long steps;
@@ -151,6 +153,12 @@ void rl_sim_set_sums(rl_sim *sim, rl_sums sums) {
   sim->flow_valid = 0;
 }
 
+void rl_sim_set_sums_hook(rl_sim *sim, rl_sums_hook fn, void *ctx) {
+  sim->hook = fn;
+  sim->hook_ctx = ctx;
+  sim->flow_valid = 0;
+}
+
 /* Whether the forces were computed for the rods as they are, at sim->t. */
 static int forces_current(const rl_sim *sim) {
   if (!sim->forces_valid || sim->forces_t != sim->t) return 0;
@@ -183,8 +191,10 @@ static int compute_flow(rl_sim *sim, rl_err *err) {
   if (sim->sums == RL_SUMS_REFERENCE)
     rl_stokes_reference(sim->nodes, sim->x, sim->g, sim->m, sim->p.eps, sim->p.mu, sim->u,
                         sim->w);
-  else if ((rc = rl_stokes_eval(sim->stokes, sim->nodes, sim->x, sim->g, sim->m, sim->p.eps,
-                                sim->p.mu, sim->u, sim->w, err)))
+  else if ((rc = (sim->hook ? sim->hook(sim->hook_ctx, sim->stokes, sim->nodes, sim->x, sim->g,
+                                        sim->m, sim->p.eps, sim->p.mu, sim->u, sim->w, err)
+                            : rl_stokes_eval(sim->stokes, sim->nodes, sim->x, sim->g, sim->m,
+                                             sim->p.eps, sim->p.mu, sim->u, sim->w, err))))
     return rc;
   sim->stats.flow_evaluations++;
   sim->flow_valid = 1;

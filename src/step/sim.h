@@ -8,6 +8,7 @@
 #include <signal.h>
 #include <stddef.h>
 
+#include "kernel/stokes_fast.h"
 #include "rod/rod.h"
 #include "util/err.h"
 
@@ -47,6 +48,15 @@ int rl_sim_threads(const rl_sim *sim);
    and tests compare against. */
 typedef enum rl_sums { RL_SUMS_FAST, RL_SUMS_REFERENCE } rl_sums;
 void rl_sim_set_sums(rl_sim *sim, rl_sums sums);
+
+/* A hook that takes over the fast sums (the distributed ones of
+   kernel/stokes_dist.h): called as rl_stokes_eval would be, with the sim's
+   own sums object (on its thread pool) and every node in rod order. fn =
+   NULL goes back to rl_stokes_eval. */
+typedef int (*rl_sums_hook)(void *ctx, rl_stokes *s, size_t n, const double *x,
+                            const double *g, const double *m, double eps, double mu,
+                            double *u, double *w, rl_err *err);
+void rl_sim_set_sums_hook(rl_sim *sim, rl_sums_hook fn, void *ctx);
 
 /* The flag a signal handler sets to stop a run, or NULL for none: the sim
    checks it before every step and clears it when it stops for it. */
