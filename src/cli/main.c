@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <hdf5.h>
@@ -18,6 +19,7 @@
 
 #include "cli/cli.h"
 #include "lua/lrodlab.h"
+#include "util/mpi.h"
 #include "version.h"
 
 /* Exit statuses besides 0 and 1: a bad command line, and Ctrl-C (128 + SIGINT). */
@@ -136,17 +138,20 @@ static int failure(void) {
 static void print_usage(FILE *out) {
   fprintf(out,
     "usage: " RL_PROGNAME " [options] [SCRIPT [name=value ...]]\n"
-    "       " RL_PROGNAME " run SCRIPT [name=value ...]\n"
+    "       " RL_PROGNAME " run [--jobs N] SCRIPT [name=value ...]\n"
     "       " RL_PROGNAME " repl\n"
     "       " RL_PROGNAME " COMMAND [args ...]\n"
     "\n"
     "Commands:\n"
     "  run SCRIPT [name=value ...]  run a scenario script; the script reads each\n"
-    "                               parameter by rodlab.arg(\"name\", default)\n"
+    "                               parameter by rodlab.arg(\"name\", default);\n"
+    "                               --jobs N runs N copies, each a share of every\n"
+    "                               rodlab.sweep (under mpirun the ranks share them)\n"
     "  repl                         interactive Lua prompt (also: " RL_PROGNAME " alone)\n"
     "  plot FILE.h5 WHAT -o OUT     plot a run's output file: WHAT is energy, nodes,\n"
     "                               waveform, curvature or shape ('" RL_PROGNAME " plot --help')\n"
     "  report [--quick | --long]    regenerate docs/REPRODUCTION.md ('" RL_PROGNAME " report --help')\n"
+    "  sweep-merge NAME             write a sweep's results table from its cases' records\n"
     "  help                         show this text\n"
     "\n"
     "Options:\n"
@@ -335,6 +340,83 @@ static int runtool(lua_State *L, int argc, char **argv) {
 
 /*
 ** {==================================================================
+** run --jobs N: a local job array
+** ===================================================================
+*/
+
+/*
+** Runs argv (with --jobs N taken out) as N child processes, task i of N in
+** RODLAB_TASK_ID, RODLAB_TASK_COUNT and RODLAB_TASK_RUN (this process'
+** id, which names the run's task markers): every rodlab.sweep then runs
+** its share i of the cases, as under a Slurm job array. Returns 0 if every
+** child did, else the status of the first (in task order) that failed.
+*/
+static int run_jobs(int argc, char **argv, int at, long njobs) {
+  char **args = malloc((size_t)argc * sizeof *args);
+  pid_t *pids = calloc((size_t)njobs, sizeof *pids);
+  if (!args || !pids) {
+    free(args);
+    free(pids);
+    rl_cli_message(RL_PROGNAME, "no memory for the jobs");
+    return EXIT_FAILURE;
+  }
+  int n = 0;
+  for (int i = 0; i < argc; i++)
+    if (i != at && i != at + 1) args[n++] = argv[i];
+  args[n] = NULL;
+  char self[4096];
+  ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+  const char *exe = len > 0 ? (self[len] = '\0', self) : argv[0];
+  char run[32], count[32];
+  snprintf(run, sizeof run, "%ld", (long)getpid());
+  snprintf(count, sizeof count, "%ld", njobs);
+  /* Ctrl-C reaches the children (same process group); this one waits for them */
+  struct sigaction ign, old;
+  ign.sa_handler = SIG_IGN;
+  ign.sa_flags = 0;
+  sigemptyset(&ign.sa_mask);
+  sigaction(SIGINT, &ign, &old);
+  fflush(NULL);
+  for (long j = 0; j < njobs; j++) {
+    pid_t pid = fork();
+    if (pid == 0) {
+      char id[32];
+      snprintf(id, sizeof id, "%ld", j);
+      sigaction(SIGINT, &old, NULL);
+      setenv("RODLAB_TASK_ID", id, 1);
+      setenv("RODLAB_TASK_COUNT", count, 1);
+      setenv("RODLAB_TASK_RUN", run, 1);
+      execv(exe, args);
+      fprintf(stderr, RL_PROGNAME ": cannot run %s: %s\n", exe, strerror(errno));
+      _exit(127);
+    }
+    if (pid < 0) {
+      fprintf(stderr, RL_PROGNAME ": cannot start job %ld: %s\n", j, strerror(errno));
+      break;
+    }
+    pids[j] = pid;
+  }
+  int result = EXIT_SUCCESS;
+  for (long j = 0; j < njobs; j++) {
+    int st = 0;
+    if (pids[j] == 0) {
+      result = result ? result : EXIT_FAILURE;
+      continue;
+    }
+    while (waitpid(pids[j], &st, 0) < 0 && errno == EINTR) {}
+    int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
+    if (code && !result) result = code;
+  }
+  sigaction(SIGINT, &old, NULL);
+  free(args);
+  free(pids);
+  return result;
+}
+
+/* }================================================================== */
+
+/*
+** {==================================================================
 ** The command line
 ** ===================================================================
 */
@@ -476,6 +558,17 @@ static int dispatch(lua_State *L, int argc, char **argv) {
     return EXIT_SUCCESS;
   }
   if (cmd != NULL && strcmp(cmd, "run") == 0) {
+    if (argc > 2 && strcmp(argv[2], "--jobs") == 0) {
+      char *end;
+      long n = argc > 3 ? strtol(argv[3], &end, 10) : 0;
+      if (argc <= 3 || *end || end == argv[3] || n < 1 || n > 4096)
+        return usage_error("'--jobs' needs a number of jobs, 1 to 4096 (got '%s')",
+                           argc > 3 ? argv[3] : "");
+      if (rl_mpi_size() > 1)
+        return usage_error("'%s' runs local processes: use it without mpirun", "--jobs");
+      if (argc < 5 || is_param(argv[4])) return usage_error("'%s' needs a script", cmd);
+      return run_jobs(argc, argv, 2, n);
+    }
     if (argc < 3 || is_param(argv[2]))
       return usage_error("'%s' needs a script", cmd);
     status = collectargs(argc, argv, 2, 0, &plan);
@@ -513,9 +606,16 @@ static int pmain(lua_State *L) {
 
 int main(int argc, char **argv) {
   int status, result;
+  rl_err err;
+  if (rl_mpi_init(&argc, &argv, &err)) {
+    rl_cli_message(RL_PROGNAME, err.msg);
+    rl_mpi_finalize(EXIT_FAILURE);
+    return EXIT_FAILURE;
+  }
   lua_State *L = luaL_newstate();
   if (L == NULL) {
     rl_cli_message(RL_PROGNAME, "cannot create state: not enough memory");
+    rl_mpi_finalize(EXIT_FAILURE);
     return EXIT_FAILURE;
   }
   lua_pushcfunction(L, pmain);
@@ -525,6 +625,7 @@ int main(int argc, char **argv) {
   result = status == LUA_OK ? (int)lua_tointeger(L, -1) : EXIT_FAILURE;
   rl_cli_report(L, RL_PROGNAME, status);
   lua_close(L); /* closes the output files that are still open */
+  rl_mpi_finalize(result);
   return result;
 }
 

@@ -534,6 +534,8 @@ int luaopen_rodlab(lua_State *L) {
   rl_lua_open_wave(L);
   rl_lua_open_sim(L);
   rl_lua_open_h5(L);
+  rl_lua_open_mpi(L);
+  rl_lua_open_table(L);
   return 1;
 }
 

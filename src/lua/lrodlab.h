@@ -61,6 +61,13 @@ void rl_lua_open_rod(lua_State *L);
 void rl_lua_open_sim(lua_State *L);
 void rl_lua_open_wave(lua_State *L);
 void rl_lua_open_h5(lua_State *L);
+void rl_lua_open_mpi(lua_State *L);   /* rodlab.mpi, rodlab.sweep */
+void rl_lua_open_table(lua_State *L); /* rodlab.write_table */
+
+/* Hands the sim's Stokes sums to the MPI ranks (kernel/stokes_dist.h) if
+   want is 1, or if want is -1 and rodlab.mpi.distribute says so; returns
+   the number of ranks the sums are spread over (1: this process alone). */
+int rl_lua_mpi_attach(lua_State *L, rl_sim *sim, int want);
 
 /* A rod as Lua holds it: the C rod, the Lua Omega(s,t) if any, and the
    state that calls it (set by the sim before each evaluation). */

@@ -11,6 +11,7 @@
 #include "io/h5out.h"
 #include "lua/lrodlab.h"
 #include "step/run.h"
+#include "util/mpi.h"
 #include "util/pool.h"
 
 /*
@@ -26,6 +27,7 @@ typedef struct lsim {
   rl_sim *sim; /* NULL once closed */
   int state;
   int close_pending;
+  int ranks; /* the MPI ranks its sums are spread over (1: none) */
 } lsim;
 
 static lsim *check_lsim(lua_State *L, int idx) {
@@ -86,9 +88,10 @@ static void leave(lua_State *L, lsim *s, int old) {
   if (old == IDLE && s->close_pending) sim_free(L, s, 1);
 }
 
-static const char *const sim_keys[] = {"rods", "mu", "eps", "dt", "threads", NULL};
+static const char *const sim_keys[] = {"rods", "mu", "eps", "dt", "threads", "distribute",
+                                       NULL};
 
-/* rodlab.sim{ rods = {rod, ...}, mu =, eps =, dt = [, threads =] } */
+/* rodlab.sim{ rods = {rod, ...}, mu =, eps =, dt = [, threads =] [, distribute =] } */
 static int l_sim(lua_State *L) {
   const char *fn = "rodlab.sim";
   rl_opt_check(L, 1, fn, sim_keys);
@@ -97,6 +100,7 @@ static int l_sim(lua_State *L) {
   p.eps = rl_opt_number(L, 1, fn, "eps", 0, 1);
   p.dt = rl_opt_number(L, 1, fn, "dt", 0, 1);
   int threads = (int)rl_opt_range(L, 1, fn, "threads", 1, 0, 1, RL_POOL_MAX_THREADS);
+  int distribute = rl_opt_has(L, 1, "distribute") ? rl_opt_boolean(L, 1, fn, "distribute", 0) : -1;
   lua_pushliteral(L, "rods");
   if (lua_rawget(L, 1) != LUA_TTABLE)
     return luaL_error(L, "%s: 'rods' must be a table of rods, e.g. rods = { rod }", fn);
@@ -118,6 +122,7 @@ static int l_sim(lua_State *L) {
   s->sim = NULL;
   s->state = IDLE;
   s->close_pending = 0;
+  s->ranks = 1;
   luaL_setmetatable(L, RL_SIM_MT);
   lua_insert(L, -2);
   lua_setiuservalue(L, -2, 1);
@@ -130,6 +135,7 @@ static int l_sim(lua_State *L) {
     return rl_lua_error(L, fn, &err);
   }
   rl_sim_set_interrupt(s->sim, rl_lua_interrupt(L));
+  s->ranks = rl_lua_mpi_attach(L, s->sim, distribute);
   for (size_t i = 0; i < nr; i++) {
     lua_rawgeti(L, rods, (lua_Integer)i + 1);
     ((rl_lrod *)lua_touserdata(L, -1))->nsims++;
@@ -281,6 +287,17 @@ static int call_stop(void *ctx, rl_sim *sim, int *stop, rl_err *err) {
   return RL_OK;
 }
 
+/*
+** The sink of a distributed sim's ranks other than 0, which write no file:
+** each evaluates the flow whenever rank 0 records it (an evaluation is
+** collective), and nothing else.
+*/
+static int follow_record(void *ctx, rl_sim *sim, rl_err *err) {
+  return rl_sim_velocities(sim, err) ? RL_OK : err->code;
+}
+
+static int follow_finish(void *ctx, rl_sim *sim, const char *why, rl_err *err) { return RL_OK; }
+
 static const char *const run_keys[] = {"t_end", "steps", "stop", "check_every", "output",
                                        "every", "overwrite", "progress", NULL};
 static const char *const stop_keys[] = {"energy_below", NULL};
@@ -328,12 +345,17 @@ static int s_run(lua_State *L) {
   o.progress = rl_opt_boolean(L, 2, fn, "progress", isatty(2)) ? stderr : NULL;
 
   lsim *s = check_lsim(L, 1); /* still open after the options were read */
+  const int follower = s->ranks > 1 && rl_mpi_rank() != 0; /* rank 0 writes, shows */
+  if (follower) o.progress = NULL;
   stop.s = s;
   rl_err err;
   if (rl_run_check(s->sim, &o, &err)) return rl_lua_error(L, fn, &err);
   rl_lua_warn_unread_args(L);
   rl_sink sink;
-  if (output) {
+  if (output && follower) {
+    sink = (rl_sink){NULL, follow_record, follow_finish};
+    o.sink = &sink;
+  } else if (output) {
     rl_h5_meta meta;
     rl_lua_run_meta(L, &meta);
     rl_h5 *h = rl_h5_create(output, overwrite, s->sim, &meta, &err);
@@ -387,7 +409,7 @@ static int s_tostring(lua_State *L) {
   return 1;
 }
 
-/* sim.t, sim.steps, sim.mu, sim.eps, sim.dt; anything else from the methods */
+/* sim.t, sim.steps, sim.mu, sim.eps, sim.dt, sim.ranks; anything else from the methods */
 static int s_index(lua_State *L) {
   lsim *s = luaL_checkudata(L, 1, RL_SIM_MT);
   const char *k = luaL_checkstring(L, 2);
@@ -411,6 +433,10 @@ static int s_index(lua_State *L) {
     }
     if (strcmp(k, "dt") == 0) {
       lua_pushnumber(L, p.dt);
+      return 1;
+    }
+    if (strcmp(k, "ranks") == 0) {
+      lua_pushinteger(L, s->ranks);
       return 1;
     }
   }

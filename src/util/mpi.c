@@ -70,14 +70,14 @@ static int mpi_fail(int rc, const char *what, rl_err *err) {
 }
 
 int rl_mpi_send(const double *buf, size_t n, int peer, rl_err *err) {
-  int c, rc = count(n, &c, err);
+  int c = 0, rc = count(n, &c, err);
   if (rc) return rc;
   rc = MPI_Send(buf, c, MPI_DOUBLE, peer, 0, MPI_COMM_WORLD);
   return rc == MPI_SUCCESS ? RL_OK : mpi_fail(rc, "MPI_Send", err);
 }
 
 int rl_mpi_recv(double *buf, size_t n, int peer, rl_err *err) {
-  int c, rc = count(n, &c, err);
+  int c = 0, rc = count(n, &c, err);
   if (rc) return rc;
   rc = MPI_Recv(buf, c, MPI_DOUBLE, peer, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
   return rc == MPI_SUCCESS ? RL_OK : mpi_fail(rc, "MPI_Recv", err);
@@ -91,7 +91,7 @@ int rl_mpi_allgatherv(double *buf, const int *counts, const int *displs, rl_err 
 
 int rl_mpi_gather(const char *buf, size_t len, char **all, size_t *lens, rl_err *err) {
   const int size = rl_mpi_size(), root = rl_mpi_rank() == 0;
-  int c, rc = count(len, &c, err);
+  int c = 0, rc = count(len, &c, err);
   *all = NULL;
   if (rc) return rc;
   int *counts = NULL, *displs = NULL;
