@@ -138,7 +138,8 @@ static int failure(void) {
 static void print_usage(FILE *out) {
   fprintf(out,
     "usage: " RL_PROGNAME " [options] [SCRIPT [name=value ...]]\n"
-    "       " RL_PROGNAME " run [--jobs N] SCRIPT [name=value ...]\n"
+    "       " RL_PROGNAME " run SCRIPT [name=value ...]\n"
+    "       " RL_PROGNAME " run --jobs N SCRIPT [name=value ...]\n"
     "       " RL_PROGNAME " repl\n"
     "       " RL_PROGNAME " COMMAND [args ...]\n"
     "\n"

@@ -1,0 +1,98 @@
+#!/bin/bash
+# rodlab.sweep run three ways give one results table, byte for byte:
+# serially, as `rodlab run --jobs 3`, as a Slurm job array (its variables
+# set by hand, the tasks one after the other) and, when rodlab is built
+# with MPI and mpirun is there, over 2 and 3 ranks. Also: failed cases
+# (a blow-up, a Lua error) do not stop the others, a second run skips the
+# done cases, and rodlab sweep-merge rebuilds the table from the records.
+# $1 is the rodlab binary, $2 the source directory.
+source "$(dirname "$0")/harness.bash"
+src=$(realpath "$2")
+sweep=$src/tests/cli/sweep_cases.lua
+cd "$tmp"
+
+# mpirun as CI runs it: as root (Open MPI refuses that without these), more
+# ranks than cores
+if [ "$(id -u)" -eq 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
+mpi=0
+if command -v mpirun >/dev/null && "$rodlab" -e 'os.exit(rodlab.mpi.built and 0 or 1)'; then mpi=1; fi
+
+# Each way runs in a folder of its own, the sweep always named sw (the
+# messages of failed cases name their output files).
+# same DIR: DIR/sw.h5 and DIR/sw.csv are those of the serial run.
+same() { cmp -s ref.h5 "$1/sw.h5" && cmp -s ref.csv "$1/sw.csv"; }
+
+"$rodlab" run "$sweep" out=sw >out 2>err
+status=$?
+check "the serial sweep exits 0 despite failed cases" [ $status -eq 0 ]
+check "6 cases: 2 done, 4 failed" has out "table sw.h5: 2 done, 0 skipped, 4 failed"
+check "a blow-up is a failed case with its message" \
+  grep -q '^[0-9]*,a=0.0015_dt=2e-06,0.0015,2e-06,failed,.*unstable' sw.csv
+check "a Lua error is a failed case with its message" \
+  grep -q '^5,a=9_dt=1e-07,9,1e-07,failed,.*a = 9 is refused' sw.csv
+check "the traceback of a failed case goes to stderr" has err "stack traceback"
+check "columns: case, name, parameters, status, message, results" \
+  grep -qx 'case,name,a,dt,status,message,bend,energy,note,ranks,steps,z_end' sw.csv
+check "a done case has its values" grep -q '^1,a=0.0015_dt=1e-07,0.0015,1e-07,done,,.*,n=20,1,50,' sw.csv
+check "each case wrote its own output" [ -s sw/a=0.0015_dt=1e-07.h5 ] && [ -s sw/a=0.0035_dt=1e-07.h5 ]
+check "the HDF5 table has one dataset per column" \
+  bash -c "h5ls sw.h5 | grep -c Dataset | grep -qx 12 || ! command -v h5ls >/dev/null"
+cp sw.h5 ref.h5
+cp sw.csv ref.csv
+
+"$rodlab" run "$sweep" out=sw >out 2>err
+check "a second run skips the done cases, runs the failed ones again" \
+  has out "table sw.h5: 0 done, 2 skipped, 4 failed"
+check "and keeps their values" bash -c "sed 's/,skipped,/,done,/' sw.csv | cmp -s - ref.csv"
+
+mkdir jobs slurm mpi2 mpi3
+(cd jobs && "$rodlab" run --jobs 3 "$sweep" out=sw) >out 2>err
+status=$?
+check "--jobs 3 exits 0" [ $status -eq 0 ]
+check "--jobs 3: the same table, byte for byte" same jobs
+check "--jobs 3: one table written" [ "$(grep -c '^table' out)" -eq 1 ]
+check "--jobs 3: each case ran once" [ "$(grep -c ': case ' out)" -eq 6 ]
+check "--jobs 3: no task markers left" [ -z "$(ls -A jobs/sw/.tasks)" ]
+
+for id in 4 6; do
+  SLURM_ARRAY_JOB_ID=99 SLURM_ARRAY_TASK_ID=$id SLURM_ARRAY_TASK_MIN=4 SLURM_ARRAY_TASK_STEP=2 \
+    SLURM_ARRAY_TASK_COUNT=2 bash -c "cd slurm && '$rodlab' run '$sweep' out=sw" >"out$id" 2>err
+done
+lacks() { ! has "$@"; }
+check "job array: the first task writes no table" lacks out4 "table"
+check "job array: the last task writes it, the same" same slurm
+SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_MIN=4 SLURM_ARRAY_TASK_STEP=2 SLURM_ARRAY_TASK_COUNT=2 \
+  "$rodlab" run "$sweep" out=bad >out 2>err
+check "a job array that is not a range is refused" has err "must be a range MIN-MAX[:STEP]"
+
+cd slurm
+rm sw.h5 sw.csv
+"$rodlab" sweep-merge sw/ >../out 2>../err
+cd ..
+check "sweep-merge rebuilds the same table" same slurm
+rm "slurm/sw/a=9_dt=1e-07.result"
+(cd slurm && "$rodlab" sweep-merge sw) >out 2>err
+status=$?
+check "sweep-merge: a case without a record is missing, exit 1" \
+  [ $status -eq 1 ] && grep -q '^5,a=9_dt=1e-07,.*,missing,' slurm/sw.csv
+"$rodlab" sweep-merge nothing >out 2>err
+check "sweep-merge of no sweep fails with a message" has err "no nothing/sweep.manifest"
+
+"$rodlab" -e 'rodlab.sweep{ output = "x", params = { a = { 1 } }, run = print, retry = 1 }' >out 2>err
+check "an unknown key is refused" has err "rodlab.sweep: unknown key 'retry'"
+"$rodlab" -e 'rodlab.sweep{ output = "x", cases = { { a = 1 }, { a = 1 } }, run = print }' >out 2>err
+check "two cases of one name are refused" has err "cases 1 and 2 have the same name 'a=1'"
+
+if [ $mpi -eq 1 ]; then
+  for k in 2 3; do
+    (cd mpi$k && mpirun --oversubscribe -n $k "$rodlab" run "$sweep" out=sw) >out 2>err
+    status=$?
+    check "mpirun -n $k exits 0" [ $status -eq 0 ]
+    check "mpirun -n $k: the same table, byte for byte" same mpi$k
+    check "mpirun -n $k: one table, on rank 0" [ "$(grep -c '^table' out)" -eq 1 ]
+  done
+  check "a case's sim stays on its own rank" grep -q '^1,.*,n=20,1,50,' mpi2/sw.csv
+else
+  echo "skipped: the MPI runs (rodlab built without -DRL_MPI=ON, or no mpirun)"
+fi
+finish_checks
