@@ -3,7 +3,8 @@
 set -euo pipefail
 
 packages=(gcc make cmake pkg-config lua5.4 liblua5.4-dev libhdf5-dev hdf5-tools
-          libreadline-dev gnuplot-nox tmux)
+          libreadline-dev gnuplot-nox tmux
+          libopenmpi-dev openmpi-bin)  # only for -DRL_MPI=ON, which tools/test.sh builds
 
 missing=()
 for p in "${packages[@]}"; do

@@ -31,14 +31,16 @@ local function is_scalar(v)
   return t == "number" or t == "string" or t == "boolean"
 end
 
--- The shortest text that reads back as x.
+-- The shortest text that reads back as x (1e4, 8.9e-8, 0.0015).
 local function number_text(x)
   if math.type(x) == "integer" then return tostring(x) end
   if x ~= x then return "nan" end
   if x == math.huge then return "inf" end
   if x == -math.huge then return "-inf" end
   for p = 1, 17 do
-    local s = string.format("%." .. p .. "g", x)
+    local s = string.format("%." .. p .. "g", x):gsub("e([-+])0*(%d)", function(sign, d)
+      return "e" .. (sign == "-" and "-" or "") .. d
+    end)
     if tonumber(s) == x then return s end
   end
 end

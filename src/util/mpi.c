@@ -7,6 +7,16 @@
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+
+/* The gather of one process: its own bytes. */
+static int gather_one(const char *buf, size_t len, char **all, size_t *lens, rl_err *err) {
+  *all = malloc(len + 1);
+  if (!*all) return rl_err_set(err, RL_ENOMEM, "no memory for %zu bytes", len);
+  memcpy(*all, buf, len);
+  lens[0] = len;
+  return RL_OK;
+}
 
 #ifdef RL_HAVE_MPI
 #include <mpi.h>
@@ -90,6 +100,7 @@ int rl_mpi_allgatherv(double *buf, const int *counts, const int *displs, rl_err 
 }
 
 int rl_mpi_gather(const char *buf, size_t len, char **all, size_t *lens, rl_err *err) {
+  if (!started) return gather_one(buf, len, all, lens, err);
   const int size = rl_mpi_size(), root = rl_mpi_rank() == 0;
   int c = 0, rc = count(len, &c, err);
   *all = NULL;
@@ -136,8 +147,6 @@ int rl_mpi_gather(const char *buf, size_t len, char **all, size_t *lens, rl_err 
 
 #else /* one process */
 
-#include <string.h>
-
 int rl_mpi_built(void) { return 0; }
 int rl_mpi_init(int *argc, char ***argv, rl_err *err) { return RL_OK; }
 void rl_mpi_finalize(int status) {}
@@ -156,11 +165,7 @@ int rl_mpi_allgatherv(double *buf, const int *counts, const int *displs, rl_err 
 }
 
 int rl_mpi_gather(const char *buf, size_t len, char **all, size_t *lens, rl_err *err) {
-  *all = malloc(len + 1);
-  if (!*all) return rl_err_set(err, RL_ENOMEM, "no memory for %zu bytes", len);
-  memcpy(*all, buf, len);
-  lens[0] = len;
-  return RL_OK;
+  return gather_one(buf, len, all, lens, err);
 }
 
 #endif

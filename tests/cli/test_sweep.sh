@@ -27,14 +27,14 @@ status=$?
 check "the serial sweep exits 0 despite failed cases" [ $status -eq 0 ]
 check "6 cases: 2 done, 4 failed" has out "table sw.h5: 2 done, 0 skipped, 4 failed"
 check "a blow-up is a failed case with its message" \
-  grep -q '^[0-9]*,a=0.0015_dt=2e-06,0.0015,2e-06,failed,.*unstable' sw.csv
+  grep -q '^[0-9]*,a=0.0015_dt=2e-6,0.0015,2e-6,failed,.*unstable' sw.csv
 check "a Lua error is a failed case with its message" \
-  grep -q '^5,a=9_dt=1e-07,9,1e-07,failed,.*a = 9 is refused' sw.csv
+  grep -q '^5,a=9_dt=1e-7,9,1e-7,failed,.*a = 9 is refused' sw.csv
 check "the traceback of a failed case goes to stderr" has err "stack traceback"
 check "columns: case, name, parameters, status, message, results" \
   grep -qx 'case,name,a,dt,status,message,bend,energy,note,ranks,steps,z_end' sw.csv
-check "a done case has its values" grep -q '^1,a=0.0015_dt=1e-07,0.0015,1e-07,done,,.*,n=20,1,50,' sw.csv
-check "each case wrote its own output" [ -s sw/a=0.0015_dt=1e-07.h5 ] && [ -s sw/a=0.0035_dt=1e-07.h5 ]
+check "a done case has its values" grep -q '^1,a=0.0015_dt=1e-7,0.0015,1e-7,done,,.*,n=20,1,50,' sw.csv
+check "each case wrote its own output" [ -s sw/a=0.0015_dt=1e-7.h5 ] && [ -s sw/a=0.0035_dt=1e-7.h5 ]
 check "the HDF5 table has one dataset per column" \
   bash -c "h5ls sw.h5 | grep -c Dataset | grep -qx 12 || ! command -v h5ls >/dev/null"
 cp sw.h5 ref.h5
@@ -70,11 +70,11 @@ rm sw.h5 sw.csv
 "$rodlab" sweep-merge sw/ >../out 2>../err
 cd ..
 check "sweep-merge rebuilds the same table" same slurm
-rm "slurm/sw/a=9_dt=1e-07.result"
+rm "slurm/sw/a=9_dt=1e-7.result"
 (cd slurm && "$rodlab" sweep-merge sw) >out 2>err
 status=$?
 check "sweep-merge: a case without a record is missing, exit 1" \
-  [ $status -eq 1 ] && grep -q '^5,a=9_dt=1e-07,.*,missing,' slurm/sw.csv
+  [ $status -eq 1 ] && grep -q '^5,a=9_dt=1e-7,.*,missing,' slurm/sw.csv
 "$rodlab" sweep-merge nothing >out 2>err
 check "sweep-merge of no sweep fails with a message" has err "no nothing/sweep.manifest"
 
