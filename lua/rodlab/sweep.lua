@@ -75,14 +75,14 @@ local function serialize(v, out)
   out[#out + 1] = "}"
 end
 
-function sweep.encode(v)
+local function encode(v)
   local out = { "return " }
   serialize(v, out)
   out[#out + 1] = "\n"
   return table.concat(out)
 end
 
-function sweep.decode(text, what)
+local function decode(text, what)
   local chunk, err = load(text, "=" .. what, "t", {})
   if not chunk then fail("cannot read " .. what .. ": " .. err) end
   local ok, v = pcall(chunk)
@@ -332,13 +332,13 @@ local function run_share(spec, cases, part, nparts)
     if (case.index - 1) % nparts == part then
       local path, out = record_path(dir, case), dir .. "/" .. case.name .. ".h5"
       local old = spec.resume ~= false and read_file(path)
-      local rec = old and sweep.decode(old, path)
+      local rec = old and decode(old, path)
       if rec and (rec.status == "done" or rec.status == "skipped") then
         rec.status, rec.seconds = "skipped", 0
       else
         os.remove(out) -- what a killed or failed try left
         rec = run_case(spec, case, out)
-        write_file(path, sweep.encode(rec))
+        write_file(path, encode(rec))
       end
       print(string.format("sweep %s: case %d/%d %s: %s%s (%.2f s)", dir, case.index, #cases,
         case.name, rec.status, rec.message and (": " .. rec.message:match("[^\n]*")) or "",
@@ -382,7 +382,7 @@ end
 
 -- The table of records (one per case, in case order) as NAME.h5 and NAME.csv;
 -- returns it as { columns = {...}, rows = { {column = value}, ... }, counts = {...} }.
-function sweep.write(name, names, records, tag)
+local function write_table(name, names, records, tag)
   table.sort(records, function(a, b) return a.index < b.index end)
   local keys, seen = {}, {}
   for _, r in ipairs(records) do
@@ -434,16 +434,16 @@ function sweep.merge(name, tag)
   local path = manifest_path(name)
   local text = read_file(path)
   if not text then fail("no " .. path .. ": is '" .. name .. "' the output of a sweep?") end
-  local m = sweep.decode(text, path)
+  local m = decode(text, path)
   local records = {}
   for _, case in ipairs(m.cases) do
     local rpath = record_path(name, case)
     local rtext = read_file(rpath)
-    records[#records + 1] = rtext and sweep.decode(rtext, rpath)
+    records[#records + 1] = rtext and decode(rtext, rpath)
       or { index = case.index, name = case.name, params = case.params, status = "missing",
            message = "no record: the case's task did not finish", values = {} }
   end
-  return sweep.write(name, m.names, records, tag)
+  return write_table(name, m.names, records, tag)
 end
 
 -- ---------- rodlab.sweep ----------
@@ -461,7 +461,7 @@ function sweep.run(spec)
   local list = {}
   for i, c in ipairs(cases) do list[i] = { index = c.index, name = c.name, params = c.params } end
   -- the same text from every process: a rename over it changes nothing
-  write_file(manifest_path(name), sweep.encode({ names = spec._names, cases = list }), part)
+  write_file(manifest_path(name), encode({ names = spec._names, cases = list }), part)
   local records = run_share(spec, cases, part, nparts)
   if t then -- a job array: the last task to finish writes the table
     local dir = name .. "/.tasks"
@@ -476,16 +476,16 @@ function sweep.run(spec)
     return result
   end
   if size > 1 then -- MPI: the records gathered on rank 0
-    local all = rodlab.mpi.gather(sweep.encode(records))
+    local all = rodlab.mpi.gather(encode(records))
     if not all then return nil end
     records = {}
     for r, text in ipairs(all) do
-      for _, rec in ipairs(sweep.decode(text, "the records of rank " .. (r - 1))) do
+      for _, rec in ipairs(decode(text, "the records of rank " .. (r - 1))) do
         records[#records + 1] = rec
       end
     end
   end
-  return sweep.write(name, spec._names, records)
+  return write_table(name, spec._names, records)
 end
 
 return sweep
