@@ -565,7 +565,7 @@ static int dispatch(lua_State *L, int argc, char **argv) {
       if (argc <= 3 || *end || end == argv[3] || n < 1 || n > 4096)
         return usage_error("'--jobs' needs a number of jobs, 1 to 4096 (got '%s')",
                            argc > 3 ? argv[3] : "");
-      if (rl_mpi_size() > 1)
+      if (rl_mpi_started())
         return usage_error("'%s' runs local processes: use it without mpirun", "--jobs");
       if (argc < 5 || is_param(argv[4])) return usage_error("'%s' needs a script", cmd);
       return run_jobs(argc, argv, 2, n);

@@ -53,6 +53,8 @@ void rl_mpi_finalize(int status) {
   MPI_Finalize();
 }
 
+int rl_mpi_started(void) { return started; }
+
 int rl_mpi_rank(void) {
   int r = 0;
   if (started) MPI_Comm_rank(MPI_COMM_WORLD, &r);
@@ -150,6 +152,7 @@ int rl_mpi_gather(const char *buf, size_t len, char **all, size_t *lens, rl_err 
 int rl_mpi_built(void) { return 0; }
 int rl_mpi_init(int *argc, char ***argv, rl_err *err) { return RL_OK; }
 void rl_mpi_finalize(int status) {}
+int rl_mpi_started(void) { return 0; }
 int rl_mpi_rank(void) { return 0; }
 int rl_mpi_size(void) { return 1; }
 

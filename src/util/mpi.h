@@ -20,6 +20,8 @@ int rl_mpi_init(int *argc, char ***argv, rl_err *err);
    several ranks, MPI_Abort(status), so that no rank waits for ever for one
    that failed. Nothing if MPI was not started. */
 void rl_mpi_finalize(int status);
+/* Whether rl_mpi_init started MPI (also with one rank). */
+int rl_mpi_started(void);
 int rl_mpi_rank(void);
 int rl_mpi_size(void);
 

@@ -54,6 +54,10 @@ check "--jobs 3: one table written" [ "$(grep -c '^table' out)" -eq 1 ]
 check "--jobs 3: each case ran once" [ "$(grep -c ': case ' out)" -eq 6 ]
 check "--jobs 3: no task markers left" [ -z "$(ls -A jobs/sw/.tasks)" ]
 
+"$rodlab" run --jobs 0 "$sweep" >out 2>err
+status=$?
+check "--jobs 0 is a bad command line (exit 2)" [ $status -eq 2 ] && has err "'--jobs' needs a number of jobs"
+
 for id in 4 6; do
   SLURM_ARRAY_JOB_ID=99 SLURM_ARRAY_TASK_ID=$id SLURM_ARRAY_TASK_MIN=4 SLURM_ARRAY_TASK_STEP=2 \
     SLURM_ARRAY_TASK_COUNT=2 bash -c "cd slurm && '$rodlab' run '$sweep' out=sw" >"out$id" 2>err
