@@ -11,6 +11,7 @@
 #include "io/h5out.h"
 #include "lua/lrodlab.h"
 #include "step/run.h"
+#include "util/mpi.h"
 #include "util/pool.h"
 
 /*
@@ -26,6 +27,7 @@ typedef struct lsim {
   rl_sim *sim; /* NULL once closed */
   int state;
   int close_pending;
+  int ranks; /* the MPI ranks its sums are spread over (1: none) */
 } lsim;
 
 static void sim_free(lua_State *L, lsim *s, int idx);
@@ -88,7 +90,7 @@ static void settle(lua_State *L, lsim *s) {
 
 static const char *const sim_keys[] = {"rods", "mu", "eps", "dt", "threads", "method", "rtol",
                                        "atol", "dt_max", "dt_init", "max_order", "contact", "units",
-                                       "torque", "warnings", NULL};
+                                       "torque", "warnings", "distribute", NULL};
 static const char *const contact_keys[] = {"distance", "stiffness", NULL};
 
 /* The integrator's keys: dt for euler; rtol, atol, dt_max, dt_init, max_order for bdf. */
@@ -149,9 +151,10 @@ static void collect_warning(void *ctx, const char *msg) {
 }
 
 /* rodlab.sim{ rods = {rod, ...}, mu =, eps =, dt = [, threads =, contact =, units =,
-               torque =, warnings =] }
+               torque =, warnings =, distribute =] }
    rodlab.sim{ rods =, mu =, eps =, method = "bdf" [, rtol =, atol =, dt_max =, dt_init =,
-               max_order =] [, threads =, contact =, units =, torque =, warnings =] } */
+               max_order =] [, threads =, contact =, units =, torque =, warnings =,
+               distribute =] } */
 static int l_sim(lua_State *L) {
   const char *fn = "rodlab.sim";
   rl_opt_check(L, 1, fn, sim_keys);
@@ -170,6 +173,7 @@ static int l_sim(lua_State *L) {
     return luaL_error(L, "%s: 'torque' must be \"thesis\" or \"variational\", got '%s'", fn,
                       torque);
   int warn = rl_opt_boolean(L, 1, fn, "warnings", 1);
+  int distribute = rl_opt_has(L, 1, "distribute") ? rl_opt_boolean(L, 1, fn, "distribute", 0) : -1;
   lua_pushliteral(L, "rods");
   if (lua_rawget(L, 1) != LUA_TTABLE)
     return luaL_error(L, "%s: 'rods' must be a table of rods, e.g. rods = { rod }", fn);
@@ -191,6 +195,7 @@ static int l_sim(lua_State *L) {
   s->sim = NULL;
   s->state = IDLE;
   s->close_pending = 0;
+  s->ranks = 1;
   luaL_setmetatable(L, RL_SIM_MT);
   lua_insert(L, -2);
   lua_setiuservalue(L, -2, 1);
@@ -210,6 +215,7 @@ static int l_sim(lua_State *L) {
     return rl_lua_error(L, fn, &err);
   }
   rl_sim_set_interrupt(s->sim, rl_lua_interrupt(L));
+  s->ranks = rl_lua_mpi_attach(L, s->sim, distribute);
   for (size_t i = 0; i < nr; i++) {
     lua_rawgeti(L, rods, (lua_Integer)i + 1);
     ((rl_lrod *)lua_touserdata(L, -1))->nsims++;
@@ -610,6 +616,21 @@ static int call_stop(void *ctx, rl_sim *sim, int *stop, rl_err *err) {
   return c->out && rl_h5_note_changes(c->out, sim, err) ? RL_EIO : RL_OK;
 }
 
+/*
+** The sink of a distributed sim's ranks other than 0, which write no file:
+** each makes the evaluations rank 0 makes for a record (an evaluation is
+** collective): the flow, and its parts if the record holds them (ctx: the
+** record flags).
+*/
+static int follow_record(void *ctx, rl_sim *sim, rl_err *err) {
+  const unsigned record = *(const unsigned *)ctx;
+  rl_sim_parts pt;
+  if (!rl_sim_velocities(sim, err)) return err->code;
+  return (record & RL_H5_PARTS) ? rl_sim_velocity_parts(sim, &pt, err) : RL_OK;
+}
+
+static int follow_finish(void *ctx, rl_sim *sim, const char *why, rl_err *err) { return RL_OK; }
+
 static const char *const run_keys[] = {"t_end", "steps", "stop", "check_every", "output",
                                        "every", "every_t", "overwrite", "append", "progress", "record",
                                        NULL};
@@ -694,12 +715,17 @@ static int s_run(lua_State *L) {
   o.progress = rl_opt_boolean(L, 2, fn, "progress", isatty(2)) ? stderr : NULL;
 
   lsim *s = check_lsim(L, 1); /* still open after the options were read */
+  const int follower = s->ranks > 1 && rl_mpi_rank() != 0; /* rank 0 writes, shows */
+  if (follower) o.progress = NULL;
   stop.s = s;
   rl_err err;
   if (rl_run_check(s->sim, &o, &err)) return rl_lua_error(L, fn, &err);
   rl_lua_check_args_read(L, fn);
   rl_sink sink;
-  if (output) {
+  if (output && follower) {
+    sink = (rl_sink){&record, follow_record, follow_finish};
+    o.sink = &sink;
+  } else if (output) {
     rl_h5_meta meta;
     rl_lua_run_meta(L, &meta);
     meta.run = &o;
@@ -794,7 +820,8 @@ static int s_tostring(lua_State *L) {
 }
 
 /* sim.t, sim.steps, sim.mu, sim.eps, sim.dt (nil for bdf), sim.method, sim.rtol,
-   sim.atol (nil for euler), sim.units, sim.torque; anything else from the methods */
+   sim.atol (nil for euler), sim.units, sim.torque, sim.ranks; anything else from the
+   methods */
 static int s_index(lua_State *L) {
   lsim *s = luaL_checkudata(L, 1, RL_SIM_MT);
   const char *k = luaL_checkstring(L, 2);
@@ -837,6 +864,10 @@ static int s_index(lua_State *L) {
     }
     if (strcmp(k, "torque") == 0) {
       lua_pushstring(L, rl_sim_torque(s->sim) == RL_TORQUE_VARIATIONAL ? "variational" : "thesis");
+      return 1;
+    }
+    if (strcmp(k, "ranks") == 0) {
+      lua_pushinteger(L, s->ranks);
       return 1;
     }
   }

@@ -196,6 +196,12 @@ void rl_sim_set_sums(rl_sim *sim, rl_sums sums) {
   sim->flow_valid = sim->parts_valid = 0;
 }
 
+void rl_sim_set_sums_hook(rl_sim *sim, rl_sums_hook fn, void *ctx) {
+  sim->hook = fn;
+  sim->hook_ctx = ctx;
+  sim->flow_valid = sim->parts_valid = 0;
+}
+
 void rl_sim_set_stop_time(rl_sim *sim, double t) { sim->t_stop = t; }
 
 void rl_sim_set_energy_root(rl_sim *sim, int on, double e) {
@@ -311,6 +317,9 @@ static int stokes_sums(rl_sim *sim, const double *g, const double *m, double *u,
     rl_stokes_reference(sim->nodes, sim->x, g, m, sim->p.eps, sim->p.mu, u, w);
     return RL_OK;
   }
+  if (sim->hook)
+    return sim->hook(sim->hook_ctx, sim->stokes, sim->nodes, sim->x, g, m, sim->p.eps, sim->p.mu,
+                     u, w, err);
   return rl_stokes_eval(sim->stokes, sim->nodes, sim->x, g, m, sim->p.eps, sim->p.mu, u, w,
                         err);
 }

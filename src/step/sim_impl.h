@@ -27,6 +27,8 @@ struct rl_sim {
   rl_pool *pool;
   rl_stokes *stokes;
   rl_sums sums;
+  rl_sums_hook hook;         /* or NULL: the distributed sums take over the fast ones */
+  void *hook_ctx;
   double t;
   long steps;
   rl_sim_stats stats;
