@@ -1312,6 +1312,10 @@ static int open_existing(rl_h5 *h, rl_sim *sim, const rl_h5_meta *meta, rl_err *
   if (fapl >= 0) h->file = H5Fopen(path, H5F_ACC_RDWR, fapl);
   if (fapl >= 0) H5Pclose(fapl);
   if (h->file < 0) return rl_h5_fail(err, NULL, "cannot open '%s' to continue it", path);
+  /* a killed writer can leave the superblock's end of allocation below the
+     data it wrote: new objects would be placed over them (h5clear -i) */
+  if (H5Fincrement_filesize(h->file, 0) < 0)
+    return rl_h5_fail(err, NULL, "cannot open '%s' to continue it", path);
   rl_sim_params p = rl_sim_params_get(sim);
   double fp[4];
   if (attr_read(h->file, "nrods", &fp[0], 1) < 0 || attr_read(h->file, "mu", &fp[1], 1) < 0 ||
