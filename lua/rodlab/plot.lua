@@ -49,6 +49,8 @@ plot.list = {
     options = { "rod", "time", "scale", "stride" } },
   { name = "compare", about = "one energy component vs time of several files (Fig. 4.4)",
     options = { "rod", "what", "labels", "linear" } },
+  { name = "flow", about = "fluid velocity arrows in a plane through the rods (needs record = { \"forces\" })",
+    options = { "time", "plane", "at", "grid", "scale" } },
 }
 
 -- The options: the type of their value, how --help shows it, and what it does.
@@ -66,6 +68,9 @@ plot.options = {
   what = { type = "component", value = "total|bend|twist|shear|stretch|tether",
            about = "the energy component (default total)" },
   labels = { type = "strings", value = "A,B,...", about = "the curves' names (default: the file names)" },
+  plane = { type = "plane", value = "xz|xy|yz", about = "the plane of the flow (default xz)" },
+  at = { type = "number", value = "C", about = "its position along the third axis, um (default: the rods' mean)" },
+  grid = { type = "integer", value = "N", about = "N x N arrows (default 24)" },
 }
 
 local COMPONENTS = { "total", "bend", "twist", "shear", "stretch", "tether" }
@@ -121,6 +126,7 @@ local value_problems = {
     and "must be a list of numbers" or nil end,
   boolean = function(v) return type(v) ~= "boolean" and "must be true or false" or nil end,
   axis = function(v) return not ({ x = true, y = true, z = true })[v] and "must be x, y or z" or nil end,
+  plane = function(v) return not ({ xz = true, xy = true, yz = true })[v] and "must be xz, xy or yz" or nil end,
   component = function(v)
     for _, c in ipairs(COMPONENTS) do if v == c then return nil end end
     return "must be one of " .. table.concat(COMPONENTS, ", ")
@@ -154,6 +160,7 @@ local function problem(files, kind, opts)
       #opts.labels, #files)
   end
   if opts.stride and opts.stride < 1 then return fn .. ": stride = " .. opts.stride .. ": must be at least 1" end
+  if opts.grid and (opts.grid < 2 or opts.grid > 200) then return fn .. ": grid = " .. opts.grid .. ": must be in 2..200" end
   if opts.scale and opts.scale < 0 then return fn .. ": scale = " .. opts.scale .. ": must be >= 0" end
   local chosen = {}
   for i, f in ipairs(files) do
@@ -516,6 +523,102 @@ function plot.compare(files, out, opts)
   return gnuplot(out, blocks, table.concat({
     "set xlabel 'time t (s)'", "set ylabel '" .. what .. " energy (fJ)'", "set grid", "set key below",
     opts.linear and "" or LOG_Y, "plot " .. table.concat(parts, ", ") }, "\n"))
+end
+
+-- A list attribute of one clamp or several, as a list.
+local function as_list(v) return type(v) == "table" and v or { v } end
+
+-- The fluid velocity in a plane through the rods at the record nearest
+-- opts.time (default the last): arrows of its in-plane part on a grid,
+-- coloured by its magnitude, with the rods' projections. The flow is that of
+-- the recorded node forces and torques (record = { "forces" }) and the clamps'
+-- reactions, by the regularized kernels (rodlab.stokes_at, M16-M17).
+function plot.flow(file, out, opts)
+  opts = opts or {}
+  local f, owned <close>, rods = prepare("flow", file, out, opts)
+  local a = f:attrs("/")
+  if type(a.mu) ~= "number" or type(a.eps) ~= "number" then
+    error("plot.flow: " .. f:path() .. " has no mu and eps attributes", 2)
+  end
+  local t = f:read("/time")
+  local rec = opts.time and record_at(t, opts.time) or #t
+  local nodes, forces, torques, shapes = {}, {}, {}, {}
+  for i, r in ipairs(rods) do
+    local _, kinds = f:list(r.group)
+    if kinds.forces ~= "dataset" or kinds.torques ~= "dataset" then
+      error(string.format("plot.flow: %s has no %s/forces: write the run with sim:run{ ..., record = { \"forces\" } }",
+        f:path(), r.group), 2)
+    end
+    local pos = f:read(r.group .. "/positions")[rec]
+    local g, m = f:read(r.group .. "/forces")[rec], f:read(r.group .. "/torques")[rec]
+    shapes[i] = pos
+    for k = 1, #pos do nodes[#nodes + 1], forces[#forces + 1], torques[#torques + 1] = pos[k], g[k], m[k] end
+  end
+  local _, top = f:list("/")
+  if top.reactions == "group" then
+    local ra = f:attrs("/reactions")
+    local rf, rt = f:read("/reactions/force")[rec], f:read("/reactions/torque")[rec]
+    local rr, rn = as_list(ra.rod), as_list(ra.node)
+    for q = 1, #rf do
+      nodes[#nodes + 1] = f:read("/rod" .. rr[q] .. "/positions")[rec][rn[q]]
+      forces[#forces + 1], torques[#torques + 1] = rf[q], rt[q]
+    end
+  end
+  local plane = opts.plane or "xz"
+  local names = { x = 1, y = 2, z = 3 }
+  local i1, i2 = names[plane:sub(1, 1)], names[plane:sub(2, 2)]
+  local i3 = 6 - i1 - i2
+  local lo, hi, mean = { math.huge, math.huge }, { -math.huge, -math.huge }, 0
+  for _, p in ipairs(nodes) do
+    lo[1], hi[1] = math.min(lo[1], p[i1]), math.max(hi[1], p[i1])
+    lo[2], hi[2] = math.min(lo[2], p[i2]), math.max(hi[2], p[i2])
+    mean = mean + p[i3] / #nodes
+  end
+  local at = opts.at or mean
+  local ext = math.max(hi[1] - lo[1], hi[2] - lo[2], 4 * a.eps)
+  local pad, n = 0.25 * ext, opts.grid or 24
+  local c1, c2 = 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])
+  local half = 0.5 * ext + pad
+  local h = 2 * half / (n - 1)
+  local points = {}
+  for j = 0, n - 1 do
+    for i = 0, n - 1 do
+      local p = { 0, 0, 0 }
+      p[i1], p[i2], p[i3] = c1 - half + i * h, c2 - half + j * h, at
+      points[#points + 1] = p
+    end
+  end
+  local u = rodlab.stokes_at { points = points, nodes = nodes, forces = forces, torques = torques,
+                               mu = a.mu, eps = a.eps }
+  local vmax = 0
+  for _, v in ipairs(u) do vmax = math.max(vmax, math.sqrt(v[i1] ^ 2 + v[i2] ^ 2)) end
+  local scale = opts.scale or (vmax > 0 and 0.9 * h / vmax or 0)
+  local arrows = {}
+  for k, p in ipairs(points) do
+    local v = u[k]
+    arrows[k] = string.format("%.9g %.9g %.9g %.9g %.9g", p[i1], p[i2], scale * v[i1], scale * v[i2],
+      math.sqrt(v[1] ^ 2 + v[2] ^ 2 + v[3] ^ 2))
+  end
+  local blocks, parts = { { name = "U", lines = arrows } }, {}
+  parts[1] = "$U with vectors head filled size screen 0.008,20 lc palette title 'flow'"
+  for i, pos in ipairs(shapes) do
+    local lines = {}
+    for k, p in ipairs(pos) do lines[k] = string.format("%.9g %.9g", p[i1], p[i2]) end
+    blocks[#blocks + 1] = { name = "S" .. rods[i].k, lines = lines }
+    parts[#parts + 1] = string.format("$S%d with lines lw 3 lc rgb 'black' title %s noenhanced", rods[i].k,
+      plot.quote(#rods > 1 and "rod " .. rods[i].k or "rod"))
+  end
+  local ax = { "x", "y", "z" }
+  local unit = f:attrs("/rod" .. rods[1].k .. "/velocities").units or "um/s"
+  return gnuplot(out, blocks, table.concat({
+    string.format("set xlabel '%s (µm)'", ax[i1]), string.format("set ylabel '%s (µm)'", ax[i2]),
+    "set size ratio -1", "set key below",
+    string.format("set xrange [%.6g:%.6g]", c1 - half - h, c1 + half + h),
+    string.format("set yrange [%.6g:%.6g]", c2 - half - h, c2 + half + h),
+    string.format("set cblabel %s", plot.quote("|u| (" .. unit .. ")")),
+    "set title " .. title(f, rods, string.format("flow in the plane %s = %.4g µm at t = %.4g s (arrows: in-plane u x %.3g s)",
+      ax[i3], at, t[rec], scale)) .. " noenhanced",
+    "plot " .. table.concat(parts, ", ") }, "\n"))
 end
 
 -- name -> function, for rodlab plot

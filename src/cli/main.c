@@ -256,7 +256,7 @@ static void print_usage(FILE *out) {
     "                               (under mpirun the ranks share them)\n"
     "  repl                         interactive Lua prompt (also: " RL_PROGNAME " alone)\n"
     "  plot FILE.h5 WHAT -o OUT     plot a run's output file: WHAT is energy, nodes,\n"
-    "                               waveform, curvature, shape or compare ('" RL_PROGNAME " plot --help')\n"
+    "                               waveform, curvature, shape, compare or flow ('" RL_PROGNAME " plot --help')\n"
     "  report [--quick | --long]    regenerate docs/REPRODUCTION.md ('" RL_PROGNAME " report --help')\n"
     "  info FILE.h5                 summarise a run's output file ('" RL_PROGNAME " info --help')\n"
     "  sweep-merge NAME             write a sweep's results table from its cases' records\n"

@@ -683,6 +683,7 @@ int luaopen_rodlab(lua_State *L) {
   rl_lua_open_units(L);
   rl_lua_open_mpi(L);
   rl_lua_open_table(L);
+  rl_lua_open_stokes(L);
   return 1;
 }
 

@@ -65,6 +65,7 @@ void rl_lua_open_h5(lua_State *L);
 void rl_lua_open_units(lua_State *L);
 void rl_lua_open_mpi(lua_State *L);   /* rodlab.mpi, rodlab.sweep */
 void rl_lua_open_table(lua_State *L); /* rodlab.write_table */
+void rl_lua_open_stokes(lua_State *L); /* rodlab.stokes_at */
 
 /* Hands the sim's Stokes sums to the MPI ranks (kernel/stokes_dist.h) if
    want is 1, or if want is -1 and rodlab.mpi.distribute says so; returns

@@ -477,7 +477,7 @@ static int s_flow(lua_State *L) {
     return luaL_error(L, "%s: points must be a table of {x, y, z}, got %s", fn,
                       rl_lua_describe(L, 2, val, sizeof val));
   size_t n = lua_rawlen(L, 2);
-  if (n > ((size_t)1 << 24)) return luaL_error(L, "%s: %zu points are too many", fn, n);
+  if (n > ((size_t)1 << 24)) return luaL_error(L, "%s: %I points are too many", fn, (lua_Integer)n);
   double *buf = lua_newuserdatauv(L, (9 * n + 1) * sizeof *buf, 0);
   double *u = buf + 3 * n, *w = u + 3 * n;
   for (size_t i = 0; i < n; i++) {

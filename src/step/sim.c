@@ -441,9 +441,17 @@ int rl_sim_flow_at(rl_sim *sim, size_t npoints, const double *points, double *u,
   int rc = compute_flow(sim, sim->t, err); /* also brings sim->x up to date */
   if (rc) return rc;
   for (size_t i = 0; i < npoints; i++) {
-    double wi[3];
+    double wi[3], *wp = w ? w + 3 * i : wi;
     rl_stokes_at(points + 3 * i, sim->nodes, sim->x, sim->g, sim->m, sim->p.eps, sim->p.mu,
-                 u + 3 * i, w ? w + 3 * i : wi);
+                 u + 3 * i, wp);
+    /* the clamps' reactions load the fluid too (M40) */
+    for (size_t q = 0; q < sim->nclamps; q++) {
+      const rl_reaction *r = &sim->reactions[q];
+      double uq[3], wq[3];
+      rl_stokes_at(points + 3 * i, 1, sim->x + 3 * sim->clamps[q].flat, r->force, r->torque,
+                   sim->p.eps, sim->p.mu, uq, wq);
+      for (int c = 0; c < 3; c++) u[3 * i + c] += uq[c], wp[c] += wq[c];
+    }
   }
   return RL_OK;
 }

@@ -81,11 +81,32 @@ check "energy of one rod on a linear axis" eval 'test "$status" -eq 0 && is_png 
 run plot two.h5 two.h5 compare -o c.svg what=bend labels=first,second linear=false
 check "compare takes what= and labels=" eval 'test "$status" -eq 0 && grep -q ">second<" c.svg'
 
+# flow: from a file that records the node forces, a motor-driven clamp's reaction included
+cat >flow.lua <<'EOF'
+local rod = rodlab.rod { n = 30, ds = 0.1 }
+rod:intrinsic { 1, 0, 1.5 }
+rod:clamp { node = 1, rotate = { axis = { 0, 0, 1 }, rate = 2000 } }
+local sim = rodlab.sim { rods = { rod }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+sim:run { steps = 200, output = "flow.h5", every = 100, record = { "forces" }, progress = false }
+EOF
+"$rodlab" run flow.lua >/dev/null 2>&1
+for ext in png svg; do
+  run plot flow.h5 flow -o "flow.$ext"
+  check "flow .$ext exits 0, nothing on stderr" eval 'test "$status" -eq 0 && test ! -s "$tmp/err"'
+done
+check "flow wrote a PNG and an SVG" eval 'is_png flow.png && is_svg flow.svg'
+check "the flow's title names its plane and time" grep -q "flow in the plane y = .* at t = 2e-05 s" flow.svg
+run plot flow.h5 flow -o f2.png plane=xy at=1.5 grid=10 time=1e-5 scale=1e-4
+check "flow takes plane=, at=, grid=, time= and scale=" eval 'test "$status" -eq 0 && is_png f2.png'
+run plot two.h5 flow -o x.png
+check "flow of a file without node forces: exit 1" test "$status" -eq 1
+check "... saying how to record them" has err 'record = { "forces" }'
+
 # --help: every kind and every option
 run plot --help
 check "plot --help exits 0" test "$status" -eq 0
-for item in energy nodes waveform curvature shape compare rod= nodes= axis= times= time= scale= stride= \
-            linear= what= labels= -o; do
+for item in energy nodes waveform curvature shape compare flow rod= nodes= axis= times= time= scale= stride= \
+            linear= what= labels= plane= at= grid= -o; do
   check "plot --help lists $item" has out "$item"
 done
 
@@ -108,6 +129,8 @@ usage_case "an unknown option" "unknown option 'colour=red'" two.h5 energy -o x.
 usage_case "a value of the wrong type" "nodes=a,b: expected K,K,..." two.h5 nodes -o x.png nodes=a,b
 usage_case "a bad axis" "axis = w: must be x, y or z" two.h5 nodes -o x.png axis=w
 usage_case "stride 0" "stride = 0: must be at least 1" two.h5 shape -o x.png stride=0
+usage_case "a bad plane" "plane = zz: must be xz, xy or yz" flow.h5 flow -o x.png plane=zz
+usage_case "grid 1" "grid = 1: must be in 2..200" flow.h5 flow -o x.png grid=1
 usage_case "an unknown kind" "unknown plot 'spectrum'" two.h5 spectrum -o x.png
 usage_case "two files but not compare" "energy takes one file (got 2)" two.h5 two.h5 energy -o x.png
 usage_case "labels that do not match the files" "1 label(s) for 2 file(s)" two.h5 two.h5 compare -o x.png labels=a

@@ -7,7 +7,7 @@ local rod = rodlab.rod { n = 30, ds = 0.1 }
 rod:intrinsic { 1, 0, math.pi / 2 }
 local sim = rodlab.sim { rods = { rod }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
 local h5 = "test_analysis_plot.h5"
-sim:run { steps = 400, output = h5, every = 100, overwrite = true }
+sim:run { steps = 400, output = h5, every = 100, overwrite = true, record = { "forces" } } -- for plot.flow
 
 local function starts_with(path, magic)
   local f = io.open(path, "rb")

@@ -61,6 +61,41 @@ for c = 1, 3 do
   T.close(uf[2][c], u[50][c], 1e-12 * maxabs3(u), "flow at node 50 = its velocity")
   T.close(wf[1][c], w[1][c], 1e-12 * maxabs3(w), "angular flow at node 1 = its angular velocity")
 end
+-- ... also at a motor-driven clamp: the reactions load the fluid too
+do
+  local spun = rodlab.rod { n = 20, ds = 0.1 }
+  spun:intrinsic { 1, 0, 0.5 }
+  spun:clamp { node = 1, rotate = { axis = { 0, 0, 1 }, rate = 1000 } }
+  local s2 = rodlab.sim { rods = { spun }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+  s2:step(50)
+  local p2, u2, w2 = spun:positions(), s2:velocities(), s2:angular_velocities()
+  local uf2, wf2 = s2:flow(p2)
+  local du, dw = 0, 0
+  for k = 1, #p2 do
+    for c = 1, 3 do
+      du, dw = math.max(du, math.abs(uf2[k][c] - u2[k][c])), math.max(dw, math.abs(wf2[k][c] - w2[k][c]))
+    end
+  end
+  T.check(du <= 1e-12 * maxabs3(u2) and dw <= 1e-12 * maxabs3(w2),
+    string.format("clamped: flow at the nodes = their velocities (%.3g, %.3g)", du / maxabs3(u2), dw / maxabs3(w2)))
+  T.close(wf2[1][3], 1000, 1e-9, "clamped: the flow turns node 1 at the motor's rate", true)
+  -- rodlab.stokes_at from the recorded loads gives the same flow
+  local f2, re = s2:forces(), s2:reactions()[1]
+  local g, m = {}, {}
+  for k = 1, #p2 do g[k], m[k] = f2.g[k], f2.m[k] end
+  local nodes = { table.unpack(p2) }
+  nodes[#nodes + 1], g[#g + 1], m[#m + 1] = p2[1], re.force, re.torque
+  local us = rodlab.stokes_at { points = p2, nodes = nodes, forces = g, torques = m, mu = 8.9e-8, eps = 0.5 }
+  local ds = 0
+  for k = 1, #p2 do for c = 1, 3 do ds = math.max(ds, math.abs(us[k][c] - u2[k][c])) end end
+  T.check(ds <= 1e-12 * maxabs3(u2), "stokes_at of the forces and the reaction = the velocities: " .. ds)
+end
+err(function() rodlab.stokes_at { points = {}, nodes = { { 0, 0, 0 } }, forces = {}, torques = { { 0, 0, 0 } },
+  mu = 1, eps = 1 } end, "'forces' has 0 entries, 'nodes' 1")
+err(function() rodlab.stokes_at { points = {}, nodes = {}, forces = {}, torques = {}, mu = 1, eps = 1, ep = 2 } end,
+  "unknown key 'ep'")
+err(function() rodlab.stokes_at { points = {}, nodes = {}, forces = {}, torques = {}, mu = 1, eps = -1 } end,
+  "'eps' must be positive")
 err(function() sim:flow { { 0, 0 } } end, "points[1] must be {x, y, z}")
 err(function() sim:flow { { 0, 0, 0 }, { 0, 0 / 0, 0 } } end, "points[2] must be {x, y, z}")
 err(function() sim:flow(3) end, "points must be a table")

@@ -67,7 +67,7 @@ local function word(v) return v ~= "" and v or nil end
 local parse = {
   integer = integer, integers = list_of(integer), number = tonumber, numbers = list_of(tonumber),
   boolean = function(v) return ({ ["true"] = true, ["false"] = false })[v] end,
-  axis = word, component = word, strings = list_of(word),
+  axis = word, plane = word, component = word, strings = list_of(word),
 }
 
 local positional, out, opts = {}, nil, {}
