@@ -3,27 +3,22 @@
 # scenario's relaxing helix and a tethered straight rod) with its default
 # reader: pvpython under xvfb-run checks the time steps, points, arrays and
 # last positions against the .h5 and renders the rods as tubes into
-# test_paraview.png (in the working directory). ParaView is not installed by
-# tools/install-deps.sh (the install takes minutes): without pvpython the test
-# is skipped with a message, and RODLAB_TEST_PARAVIEW=1 installs paraview and
-# xvfb first. $1 is the rodlab binary, $2 the source directory.
+# test_paraview.png (in the working directory). tools/install-deps.sh installs
+# ParaView and xvfb; without pvpython or xvfb-run the test fails under CI
+# (CI=true) and is skipped with a message elsewhere. $1 is the rodlab binary,
+# $2 the source directory.
 source "$(dirname "$0")/harness.bash"
 out_png="$PWD/test_paraview.png"
 src=$(realpath "$2")
 
 if ! command -v pvpython >/dev/null || ! command -v xvfb-run >/dev/null; then
-  if [ "${RODLAB_TEST_PARAVIEW:-}" != 1 ]; then
-    echo "skipped: ParaView check (no pvpython/xvfb-run; RODLAB_TEST_PARAVIEW=1 installs" \
-         "the Debian packages paraview and xvfb, about 6 minutes, and runs it)"
-    finish_checks
-    exit
+  if [ "${CI:-}" = true ]; then
+    check "pvpython and xvfb-run are installed (tools/install-deps.sh)" false
+  else
+    echo "skipped: ParaView check (no pvpython/xvfb-run: tools/install-deps.sh installs paraview and xvfb)"
   fi
-  sudo=""
-  [ "$(id -u)" -eq 0 ] || sudo="sudo"
-  echo "installing paraview and xvfb (RODLAB_TEST_PARAVIEW=1)"
-  $sudo apt-get update -qq &&
-    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq paraview xvfb xauth >/dev/null
-  check "paraview and xvfb installed" command -v pvpython
+  finish_checks
+  exit
 fi
 
 cd "$tmp"
