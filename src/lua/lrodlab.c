@@ -5,7 +5,9 @@
 #include "lua/lrodlab.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <lualib.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,6 +25,44 @@
 #define INTERRUPT_KEY "rodlab.interrupt" /* registry: light userdata, the flag */
 
 /* ---------- value descriptions and option tables ---------- */
+
+void rl_lua_push_triples(lua_State *L, const double *v, size_t n) {
+  lua_createtable(L, (int)(n < INT_MAX ? n : 0), 0);
+  for (size_t k = 0; k < n; k++) {
+    lua_createtable(L, 3, 0);
+    for (int c = 0; c < 3; c++) {
+      lua_pushnumber(L, v[3 * k + c]);
+      lua_rawseti(L, -2, c + 1);
+    }
+    lua_rawseti(L, -2, (lua_Integer)k + 1);
+  }
+}
+
+double *rl_lua_check_triples(lua_State *L, int idx, const char *fn, const char *what, size_t *n) {
+  char val[80];
+  idx = lua_absindex(L, idx);
+  if (!lua_istable(L, idx))
+    luaL_error(L, "%s: %s must be a table of {x, y, z}, got %s", fn, what,
+               rl_lua_describe(L, idx, val, sizeof val));
+  size_t len = lua_rawlen(L, idx);
+  if (len > ((size_t)1 << 24))
+    luaL_error(L, "%s: %s: %I entries are too many", fn, what, (lua_Integer)len);
+  double *v = lua_newuserdatauv(L, (3 * len + 1) * sizeof *v, 0);
+  for (size_t i = 0; i < len; i++) {
+    int ok = lua_rawgeti(L, idx, (lua_Integer)i + 1) == LUA_TTABLE && lua_rawlen(L, -1) == 3;
+    for (int c = 0; ok && c < 3; c++) {
+      ok = lua_rawgeti(L, -1, c + 1) == LUA_TNUMBER && isfinite(lua_tonumber(L, -1));
+      v[3 * i + c] = lua_tonumber(L, -1);
+      lua_pop(L, 1);
+    }
+    if (!ok)
+      luaL_error(L, "%s: %s[%I] must be {x, y, z}, three finite numbers, got %s", fn, what,
+                 (lua_Integer)i + 1, rl_lua_describe(L, -1, val, sizeof val));
+    lua_pop(L, 1);
+  }
+  *n = len;
+  return v;
+}
 
 const char *rl_lua_describe(lua_State *L, int idx, char *buf, size_t len) {
   switch (lua_type(L, idx)) {

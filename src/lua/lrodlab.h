@@ -149,6 +149,12 @@ int rl_opt_boolean(lua_State *L, int idx, const char *fn, const char *key, int d
 /* A sequence of exactly len numbers at key (or at idx itself if key is NULL). */
 void rl_opt_vector(lua_State *L, int idx, const char *fn, const char *key,
                    double *out, int len);
+/* Lists of {x, y, z}: pushes n triples of v as { {x, y, z}, ... }; reads the
+   list at idx (what names it in errors: "points", "forces") into a new
+   userdata buffer left on the stack, its length in *n (at most 2^24 entries,
+   each three finite numbers, else an error naming the entry). */
+void rl_lua_push_triples(lua_State *L, const double *v, size_t n);
+double *rl_lua_check_triples(lua_State *L, int idx, const char *fn, const char *what, size_t *n);
 /* A short printable form of the value at idx, for error messages; a
    userdata is named by its type's __name. */
 const char *rl_lua_describe(lua_State *L, int idx, char *buf, size_t len);

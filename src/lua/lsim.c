@@ -285,30 +285,18 @@ static int s_energy(lua_State *L) {
 }
 
 /* n {x,y,z} of v as a sequence. */
-static void push_triples(lua_State *L, const double *v, size_t n) {
-  lua_createtable(L, (int)(n < INT_MAX ? n : 0), 0);
-  for (size_t k = 0; k < n; k++) {
-    lua_createtable(L, 3, 0);
-    for (int c = 0; c < 3; c++) {
-      lua_pushnumber(L, v[3 * k + c]);
-      lua_rawseti(L, -2, c + 1);
-    }
-    lua_rawseti(L, -2, (lua_Integer)k + 1);
-  }
-}
-
 /* A node vector of all rods (flat, rod order): { {x,y,z}, ... } for one
    rod, else one such table per rod. */
 static void push_nodes(lua_State *L, rl_sim *sim, const double *v) {
   size_t nr = rl_sim_nrods(sim);
   if (nr == 1) {
-    push_triples(L, v, rl_rod_n(rl_sim_rod(sim, 0))); /* one rod: its nodes directly */
+    rl_lua_push_triples(L, v, rl_rod_n(rl_sim_rod(sim, 0))); /* one rod: its nodes directly */
     return;
   }
   lua_createtable(L, (int)nr, 0);
   for (size_t i = 0; i < nr; i++) {
     size_t n = rl_rod_n(rl_sim_rod(sim, i));
-    push_triples(L, v, n);
+    rl_lua_push_triples(L, v, n);
     v += 3 * n;
     lua_rawseti(L, -2, (lua_Integer)i + 1);
   }
@@ -472,35 +460,17 @@ static int s_power(lua_State *L) {
 static int s_flow(lua_State *L) {
   const char *fn = "sim:flow";
   lsim *s = check_lsim(L, 1);
-  char val[80];
-  if (!lua_istable(L, 2))
-    return luaL_error(L, "%s: points must be a table of {x, y, z}, got %s", fn,
-                      rl_lua_describe(L, 2, val, sizeof val));
-  size_t n = lua_rawlen(L, 2);
-  if (n > ((size_t)1 << 24)) return luaL_error(L, "%s: %I points are too many", fn, (lua_Integer)n);
-  double *buf = lua_newuserdatauv(L, (9 * n + 1) * sizeof *buf, 0);
-  double *u = buf + 3 * n, *w = u + 3 * n;
-  for (size_t i = 0; i < n; i++) {
-    int ok = lua_rawgeti(L, 2, (lua_Integer)i + 1) == LUA_TTABLE && lua_rawlen(L, -1) == 3;
-    for (int c = 0; ok && c < 3; c++) {
-      ok = lua_rawgeti(L, -1, c + 1) == LUA_TNUMBER;
-      buf[3 * i + c] = lua_tonumber(L, -1);
-      ok = ok && isfinite(buf[3 * i + c]);
-      lua_pop(L, 1);
-    }
-    if (!ok)
-      return luaL_error(L, "%s: points[%I] must be {x, y, z}, three finite numbers, got %s", fn,
-                        (lua_Integer)i + 1, rl_lua_describe(L, -1, val, sizeof val));
-    lua_pop(L, 1);
-  }
+  size_t n;
+  const double *points = rl_lua_check_triples(L, 2, fn, "points", &n);
+  double *u = lua_newuserdatauv(L, (6 * n + 1) * sizeof *u, 0), *w = u + 3 * n;
   rl_err err;
   lua_State *prev;
   int old = enter(L, s, fn, 1, &prev);
-  int rc = rl_sim_flow_at(s->sim, n, buf, u, w, &err);
+  int rc = rl_sim_flow_at(s->sim, n, points, u, w, &err);
   leave(L, s, old, prev);
   if (rc) return rl_lua_error(L, fn, &err);
-  push_triples(L, u, n);
-  push_triples(L, w, n);
+  rl_lua_push_triples(L, u, n);
+  rl_lua_push_triples(L, w, n);
   settle(L, s);
   return 2;
 }
