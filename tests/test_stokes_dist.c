@@ -15,14 +15,6 @@
 #include "util/pool.h"
 #include "util/vec3.h"
 
-static unsigned long long rng_state = 88172645463325252ULL;
-static double uniform(void) {
-  rng_state ^= rng_state << 13;
-  rng_state ^= rng_state >> 7;
-  rng_state ^= rng_state << 17;
-  return (double)(rng_state >> 11) / 4503599627370496.0 - 1.0;
-}
-
 /* The parts' ranges are consecutive, cover 0..n-1 and do not depend on
    anything but n, the number of parts and the part. */
 static void test_split(void) {
@@ -94,9 +86,9 @@ static void test_parts(void) {
     double *x = buf, *g = x + 3 * n, *m = g + 3 * n, *u1 = m + 3 * n, *w1 = u1 + 3 * n,
            *u = w1 + 3 * n, *w = u + 3 * n;
     for (size_t i = 0; i < 3 * n; i++) {
-      x[i] = 0.1 * (double)(i / 3) + 0.3 * uniform();
-      g[i] = uniform();
-      m[i] = 0.1 * uniform();
+      x[i] = 0.1 * (double)(i / 3) + 0.3 * check_uniform();
+      g[i] = check_uniform();
+      m[i] = 0.1 * check_uniform();
     }
     rl_pool *pool = rl_pool_new();
     rl_stokes *s = rl_stokes_new(n, pool);

@@ -18,24 +18,15 @@ static rl_err last_err;
 /* Largest n tested: `test_stokes_fast small` keeps it low, for valgrind. */
 static size_t max_n = (size_t)-1;
 
-/* Reproducible uniform numbers in [-1, 1). */
-static unsigned long long rng_state = 88172645463325252ULL;
-static double uniform(void) {
-  rng_state ^= rng_state << 13;
-  rng_state ^= rng_state >> 7;
-  rng_state ^= rng_state << 17;
-  return (double)(rng_state >> 11) / 4503599627370496.0 - 1.0;
-}
-
 /* Nodes along a wavy curve with spacing ~ds, random forces and torques. */
 static void random_config(size_t n, double ds, double *x, double *g, double *m) {
   for (size_t i = 0; i < n; i++) {
-    x[3 * i] = 0.3 * uniform() + 0.5 * ds * (double)(i % 7);
-    x[3 * i + 1] = 0.3 * uniform();
-    x[3 * i + 2] = ds * (double)i + 0.05 * uniform();
+    x[3 * i] = 0.3 * check_uniform() + 0.5 * ds * (double)(i % 7);
+    x[3 * i + 1] = 0.3 * check_uniform();
+    x[3 * i + 2] = ds * (double)i + 0.05 * check_uniform();
     for (int c = 0; c < 3; c++) {
-      g[3 * i + c] = uniform();
-      m[3 * i + c] = 0.1 * uniform();
+      g[3 * i + c] = check_uniform();
+      m[3 * i + c] = 0.1 * check_uniform();
     }
   }
 }
