@@ -221,6 +221,15 @@ function analysis.reldiff(ours, theirs)
   return (ours - theirs) / math.abs(theirs)
 end
 
+-- The unit system of an output file (an open rodlab.open handle), as
+-- rodlab.units gives it ({ name, label, si, ... }), by the file's root
+-- attribute `units`. A file without it predates the unit systems and is in
+-- the thesis' units (its own labels then said fJ, pN: they were wrong);
+-- nil for a system this rodlab does not know.
+function analysis.units(f)
+  return rodlab.units[f:attrs("/").units or "thesis"]
+end
+
 -- Number of helical turns of a centreline: the helix axis is the mean of
 -- the cross products of consecutive tangent changes; the tangents projected
 -- on the plane normal to it turn by 2 pi per turn. Returns turns, axis.

@@ -41,7 +41,7 @@ end
 -- The kinds of plot in the order `rodlab plot --help` lists them: what each
 -- draws and the options it takes (plot.options).
 plot.list = {
-  { name = "energy", about = "energy components (fJ) vs time", options = { "rod", "linear" } },
+  { name = "energy", about = "energy components vs time, in the file's energy unit", options = { "rod", "linear" } },
   { name = "nodes", about = "one coordinate of chosen nodes vs time", options = { "rod", "nodes", "axis" } },
   { name = "waveform", about = "x vs z of the whole rod at chosen times", options = { "rod", "times" } },
   { name = "curvature", about = "curvature vs arc length at chosen times", options = { "rod", "times" } },
@@ -313,10 +313,23 @@ local function series_lines(t, columns)
   return lines
 end
 
+-- A unit label of rodlab.units ("dag um^2 s^-2") in gnuplot's enhanced
+-- text, exponents raised ("dag um^{2} s^{-2}"). Only for rodlab.units'
+-- own labels: text from a file stays noenhanced.
+function plot.unit(label)
+  return (label:gsub("%^(%-?%d+)", "^{%1}"))
+end
+
+-- The y label of an energy plot of file f: `what` energy in the file's unit.
+local function energy_label(f, what)
+  local u = analysis.units(f)
+  return plot.quote(what .. (u and " (" .. plot.unit(u.label.energy) .. ")" or " (unknown units)"))
+end
+
 -- The log-scale y axis of an energy plot: powers of ten.
 local LOG_Y = "set logscale y\nset format y '10^{%L}'"
 
--- Energy components (fJ) vs time (s) of the whole sim, or of opts.rod; log
+-- Energy components (the file's unit) vs time (s) of the whole sim, or of opts.rod; log
 -- scale down to 1e-6 of the largest value unless opts.linear.
 function plot.energy(file, out, opts)
   opts = opts or {}
@@ -325,7 +338,7 @@ function plot.energy(file, out, opts)
   local t = f:read("/time")
   local series = {}
   for i, n in ipairs(COMPONENTS) do series[i] = f:read(base .. n) end
-  local cmd = { "set xlabel 'time t (s)'", "set ylabel 'energy (fJ)'",
+  local cmd = { "set xlabel 'time t (s)'", "set ylabel " .. energy_label(f, "energy"),
                 "set title " .. title(f, rods) .. " noenhanced", "set key below", "set grid" }
   if not opts.linear then
     -- log scale down to 1e-6 of the largest value: start-up zeros stay off the plot
@@ -507,6 +520,9 @@ function plot.compare(files, out, opts)
   local handles, owned <close> = prepare("compare", files, out, opts)
   local blocks, parts = {}, {}
   for i, f in ipairs(handles) do
+    if analysis.units(f) ~= analysis.units(handles[1]) then
+      error(string.format("plot.compare: %s and %s are in different unit systems", handles[1]:path(), f:path()), 2)
+    end
     local t = f:read("/time")
     local e = f:read((opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/") .. what)
     blocks[i] = { name = "C" .. i, lines = series_lines(t, { e }) }
@@ -514,7 +530,8 @@ function plot.compare(files, out, opts)
     parts[i] = string.format("$C%d with lines lw 2 title %s noenhanced", i, plot.quote(label))
   end
   return gnuplot(out, blocks, table.concat({
-    "set xlabel 'time t (s)'", "set ylabel '" .. what .. " energy (fJ)'", "set grid", "set key below",
+    "set xlabel 'time t (s)'", "set ylabel " .. energy_label(handles[1], what .. " energy"), "set grid",
+    "set key below",
     opts.linear and "" or LOG_Y, "plot " .. table.concat(parts, ", ") }, "\n"))
 end
 

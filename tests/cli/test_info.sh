@@ -23,15 +23,30 @@ run info run.h5
 check "info exits 0" test "$status" -eq 0
 check "info fits on a screen" test "$(wc -l <"$tmp/out")" -le 24
 for item in "file        run.h5" "written by  rodlab " "(git " "scenario    run.lua" "rodlab run run.lua steps=250" \
-            "parameters  steps=250" "sim         mu = 8.9e-08 g/(um s), eps = 0.5 um, dt = 1e-07 s, 2 rod(s)" \
-            "rod 1       n = 20, ds = 0.1 um; a = 0.0035 0.0035 0.0035 pN um^2, b = 0.8 0.8 0.8 pN" \
-            "Omega const (1, 0, 1.5708) 1/um" "tether at node 1, S = 5 pN/um, anchor (0, 0, 0) um" \
+            "parameters  steps=250" "sim         mu = 8.9e-08 dag um^-1 s^-1, eps = 0.5 um, dt = 1e-07 s, 2 rod(s)" \
+            "rod 1       n = 20, ds = 0.1 um; a = 0.0035 0.0035 0.0035 dag um^3 s^-2, b = 0.8 0.8 0.8 dag um s^-2" \
+            "Omega const (1, 0, 1.5708) 1/um" "tether at node 1, S = 5 dag s^-2, anchor (0, 0, 0) um" \
             "rod 2       n = 10" "Omega helical wave: kappa1 = 0.1, kappa2 = 0.1, tau = 0.3 1/um, sigma = 20000 um/s" \
             "no tether" "records     4, t = 0 .. 2.5e-05 s, steps 0 .. 250" "stopped     steps (final step 250)" \
-            "energy (fJ)" "first " "last "; do
+            "energy      in dag um^2 s^-2 (1e-14 J)" "first " "last "; do
   check "info shows '$item'" has out "$item"
 done
 check "a complete file has nothing missing" eval '! has out "missing"'
+
+# the labels follow the file's unit system
+cat >pn.lua <<'LUA'
+local rod = rodlab.rod { n = 10, ds = 0.1 }
+rod:moduli { a1 = 35, a2 = 35, a3 = 35, b1 = 8000, b2 = 8000, b3 = 8000 }
+rod:tether { node = 1, stiffness = 5e4, anchor = { 0, 0, 0 } }
+local sim = rodlab.sim { rods = { rod }, mu = 8.9e-4, eps = 0.5, dt = 1e-7, units = "pN-um-s" }
+sim:run { steps = 10, output = "pn.h5", every = 10 }
+LUA
+"$rodlab" run pn.lua >/dev/null 2>&1
+run info pn.h5
+for item in "mu = 0.00089 pN s um^-2," "a = 35 35 35 pN um^2, b = 8000 8000 8000 pN" "S = 50000 pN um^-1," \
+            "energy      in pN um (1e-18 J)"; do
+  check "a pN-um-s file: info shows '$item'" has out "$item"
+done
 
 run info --help
 check "info --help exits 0 with the usage" eval 'test "$status" -eq 0 && has out "usage: rodlab info FILE.h5"'
@@ -50,7 +65,7 @@ if command -v h5copy >/dev/null; then
   h5copy -i run.h5 -o old.h5 -s /time -d /time && h5copy -i run.h5 -o old.h5 -s /energy -d /energy
   run info old.h5
   check "a file without attributes: exit 0" test "$status" -eq 0
-  check "... shows what it has" eval 'has out "records     4, t = 0 .. 2.5e-05 s" && has out "energy (fJ)"'
+  check "... shows what it has" eval 'has out "records     4, t = 0 .. 2.5e-05 s" && has out "energy      in dag um^2 s^-2"'
   check "... and says what is missing" \
     has out "missing     rodlab_version, git_rev, created, scenario_path, command_line, /params, mu, eps, dt, /step"
   # an HDF5 file that is not rodlab's

@@ -47,6 +47,23 @@ T.check(select(2, plot.check({ h5, h5 }, "compare", { labels = { "a" } })):find(
 local f <close> = rodlab.open(h5)
 T.check(pcall(plot.energy, f, "test_plot_handle.png") and f:records() == 5, "a handle stays open after a plot")
 
+-- the energy axis carries the file's unit, exponents raised (SVG text spans)
+local function slurp(path)
+  local fh <close> = assert(io.open(path, "rb"))
+  return fh:read("a")
+end
+T.check(plot.unit("dag um^2 s^-2") == "dag um^{2} s^{-2}", "plot.unit: " .. plot.unit("dag um^2 s^-2"))
+T.check(slurp("test_plot_energy.svg"):find("energy (dag um</tspan>", 1, true) ~= nil, "energy axis in dag um^2 s^-2")
+local pn_rod = rodlab.rod { n = 10, ds = 0.1 }
+pn_rod:moduli { a1 = 35, a2 = 35, a3 = 35, b1 = 8000, b2 = 8000, b3 = 8000 }
+pn_rod:intrinsic { 1, 0, math.pi / 2 }
+local pn = rodlab.sim { rods = { pn_rod }, mu = 8.9e-4, eps = 0.5, dt = 1e-7, units = "pN-um-s" }
+pn:run { steps = 20, output = "test_analysis_plot_pn.h5", every = 10, overwrite = true }
+plot.energy("test_analysis_plot_pn.h5", "test_plot_pn.svg")
+T.check(slurp("test_plot_pn.svg"):find("energy (pN um)", 1, true) ~= nil, "a pN-um-s file's energy axis in pN um")
+ok, err = pcall(plot.compare, { h5, "test_analysis_plot_pn.h5" }, "mixed.png")
+T.check(not ok and err:find("different unit systems", 1, true), "compare refuses files of two systems: " .. tostring(err))
+
 -- gnuplot strings: quotes doubled, control characters (a newline would end
 -- the command) as spaces
 T.check(plot.quote("it's\nsystem('x')") == "'it''s system(''x'')'", "plot.quote: " .. plot.quote("it's\nsystem('x')"))

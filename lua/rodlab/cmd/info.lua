@@ -2,10 +2,12 @@
 -- A one-screen summary of a run's output file (layout docs/output.md): the
 -- program and script that wrote it, its parameters, the sim and each rod,
 -- the records, why it stopped, and the energies at the first and last
--- record. A file that lacks some of this (an older or a killed run, an
+-- record, each in the file's unit system (rodlab.units). A file that lacks
+-- some of this (an older or a killed run, an
 -- HDF5 file from elsewhere) gets what it has and a list of what is missing.
 -- A file that cannot be opened: exit 1; a bad command line: exit 2.
 local rodlab = require("rodlab")
+local analysis = require("rodlab.analysis")
 
 local usage = "usage: rodlab info FILE.h5 [FILE.h5 ...]"
 local COMPONENTS = { "total", "bend", "twist", "shear", "stretch", "tether" }
@@ -76,6 +78,9 @@ local function summary(path)
     missing[#missing + 1] = "/params"
   end
 
+  -- the unit labels of the file's system ("?" for a system this rodlab does not know)
+  local system = analysis.units(f)
+  local U = setmetatable({}, { __index = function(_, q) return system and system.label[q] or "?" end })
   local mu, eps, dt = attr("mu"), attr("eps"), attr("dt")
   local rods = {}
   for name, kind in pairs(root) do
@@ -84,14 +89,14 @@ local function summary(path)
   end
   table.sort(rods)
   if mu or eps or dt or #rods > 0 then
-    line("sim", string.format("mu = %s g/(um s), eps = %s um, dt = %s s, %d rod(s)", mu and num(mu) or "?",
-      eps and num(eps) or "?", dt and num(dt) or "?", #rods))
+    line("sim", string.format("mu = %s %s, eps = %s um, dt = %s s, %d rod(s)", mu and num(mu) or "?",
+      U.viscosity, eps and num(eps) or "?", dt and num(dt) or "?", #rods))
   end
   for _, k in ipairs(rods) do
     local a = f:attrs("/rod" .. k)
-    line("rod " .. k, string.format("n = %s, ds = %s um; a = %s pN um^2, b = %s pN", a.n or "?",
-      a.ds and num(a.ds) or "?", a.a1 and nums({ a.a1, a.a2, a.a3 }, " ") or "?",
-      a.b1 and nums({ a.b1, a.b2, a.b3 }, " ") or "?"))
+    line("rod " .. k, string.format("n = %s, ds = %s um; a = %s %s, b = %s %s", a.n or "?",
+      a.ds and num(a.ds) or "?", a.a1 and nums({ a.a1, a.a2, a.a3 }, " ") or "?", U.bending_modulus,
+      a.b1 and nums({ a.b1, a.b2, a.b3 }, " ") or "?", U.force))
     local kind = a.omega_kind
     if kind == "const" then
       more("Omega const (" .. nums(a.omega) .. ") 1/um")
@@ -105,7 +110,7 @@ local function summary(path)
     end
     local nodes, stiff, anchor = list(a.tether_node), list(a.tether_stiffness), list(a.tether_anchor)
     for j, node in ipairs(nodes) do
-      more(string.format("tether at node %d, S = %s pN/um, anchor (%s) um", node, num(stiff[j]),
+      more(string.format("tether at node %d, S = %s %s, anchor (%s) um", node, num(stiff[j]), U.stiffness,
         nums { anchor[3 * j - 2], anchor[3 * j - 1], anchor[3 * j] }))
     end
     if a.ntethers == 0 then more("no tether") end
@@ -132,7 +137,8 @@ local function summary(path)
       first[#first + 1] = string.format("%-11s", v and string.format("%.4g", v[1]) or "-")
       last[#last + 1] = string.format("%-11s", v and string.format("%.4g", v[#v]) or "-")
     end
-    line("energy (fJ)", string.format("%-6s" .. string.rep("%-11s", #COMPONENTS), "", table.unpack(COMPONENTS)))
+    line("energy", system and string.format("in %s (%g J)", U.energy, system.si.energy) or "in ? (unknown unit system)")
+    more(string.format("%-6s" .. string.rep("%-11s", #COMPONENTS), "", table.unpack(COMPONENTS)))
     more("first " .. table.concat(first))
     more("last  " .. table.concat(last))
   elseif root.energy ~= "group" then
