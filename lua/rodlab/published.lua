@@ -4,11 +4,13 @@
 -- has no page numbers, so `where` names the table, or the figure whose
 -- discussion in the text states the value. Data only: the scenarios take
 -- their targets from here and the report its comparisons, so each number
--- has this one home. Units: um, s, fJ.
+-- has this one home. Units: the thesis' (decagram, um, s): energies in
+-- dag um^2 s^-2 = 10 fJ, which the thesis labels fJ (quoted as it prints them).
 local published = {}
 
--- Section 4.1, Tables 4.3-4.6: steps to E <= 1e-2 fJ (printed as "Time
--- (1e-7 s)") for each value of the varied modulus (a in 1e-3 pN um^2, b in pN).
+-- Section 4.1, Tables 4.3-4.6: steps to E <= 1e-2 (printed as "Time
+-- (1e-7 s)") for each value of the varied modulus (a in 1e-3 dag um^3 s^-2,
+-- b in dag um s^-2).
 published.table_4_3 = { where = "Table 4.3", values = { 1.5, 3.5, 5.5, 9.5, 11.5 },
                         steps = { 4597, 5406, 5684, 5912, 6246 } }
 published.table_4_4 = { where = "Table 4.4", values = { 1.5, 3.5, 5.5, 25.5, 27.5, 35.5, 37.5 },
@@ -62,7 +64,7 @@ published.wave_free = {
 -- Sim 1's end nodes oscillate "at approximately the same amplitude 0.04" (um).
 published.sim_1_amplitude = { where = "Section 4.3.1, on Fig. 4.14 (c)", amplitude = 0.04 }
 
--- Table 4.12 (mu = 8.9e-5): swimming speed (um/s) and maximum energy (fJ)
+-- Table 4.12 (mu = 8.9e-5): swimming speed (um/s) and maximum energy
 -- of its three columns.
 published.table_4_12 = { where = "Table 4.12", v = { 1e-4, 0.0936, 0.0302 },
                          emax = { 1.7e-4, 1.7e-4, 3.3e-5 } }

@@ -16,7 +16,11 @@ local published = require("rodlab.published")
 
 local report = {}
 
--- Table 4.4's entry that does not reproduce (a3 = 35.5e-3 pN um^2), and
+-- The thesis' units (decagram, um, s): energies in dag um^2 s^-2 = 10 fJ,
+-- which the thesis labels fJ.
+local U = thesis.units
+
+-- Table 4.4's entry that does not reproduce (a3 = 35.5e-3 dag um^3 s^-2), and
 -- Table 4.3's column of the standard set (a1 = a2 = 3.5e-3).
 local ODD_A3, STANDARD_A = 35.5, 3.5
 
@@ -181,7 +185,7 @@ local function crossings(a3, level, steps)
   return n, first
 end
 
--- Fig. 4.2/4.3: energy per third and end share over a relaxation to 1e-4 fJ.
+-- Fig. 4.2/4.3: energy per third and end share over a relaxation to E <= 1e-4.
 local function relax_series(figdir)
   local P = section_4_1()
   local sim, rod = thesis.free_rod(P)
@@ -218,7 +222,7 @@ local function relax_series(figdir)
     curves[#curves + 1] = { 4 + j, "bend, " .. seg, "lw 2 dt 2 lc rgb " .. colours[j] }
     curves[#curves + 1] = { 7 + j, "twist, " .. seg, "lw 2 dt 3 lc rgb " .. colours[j] }
   end
-  fig("fig4_2_thirds", "energy per third (fJ)", curves, true)
+  fig("fig4_2_thirds", "energy per third (" .. plot.unit(U.energy) .. ")", curves, true)
   fig("fig4_3_end_share", "share held by the two end segments",
     { { 11, "bend", "lw 2 dt 1" }, { 12, "twist", "lw 2 dt 2" } })
   return { steps = sim.steps, t = sim.t, wall = wall, fit = helix.fit(rod:positions()) }
@@ -262,7 +266,7 @@ local function figures(figdir, rundir)
     end
   end
   try("energy", "table_4_3_3.5", "fig4_2_energy", nil, "Section 4.1 standard case: energy split vs time (Fig. 4.2 a)")
-  try("shape", "table_4_3_3.5", "fig4_1_shape", nil, "Section 4.1: shape at E <= 1e-2 fJ with velocities (Fig. 4.1)")
+  try("shape", "table_4_3_3.5", "fig4_1_shape", nil, "Section 4.1: shape at E <= 1e-2 " .. U.energy .. " with velocities (Fig. 4.1)")
   try("curvature", "tether_straight_n150_case2_b", "fig4_7_case2", nil, "Case 2, reading (b): curvature along the rod at t_end (Fig. 4.7)")
   try("curvature", "tether_straight_n150_case3_b", "fig4_7_case3", nil, "Case 3, reading (b): curvature along the rod (Fig. 4.7)")
   try("energy", "tether_straight_n150_case3_b", "fig4_6_case3_b", nil, "Case 3, reading (b): energy vs time (Fig. 4.6 c)")
@@ -428,8 +432,8 @@ local function comparisons(R)
       rows[#rows + 1] = thesis.row {
         label = "Sim 13 (" .. rd .. ") / Sim 8", quantity = "ratio of mean energies over the second half of the run",
         thesis = ratio.ratio, where = ratio.where, ours = late_mean(s13) / late_mean(s8), compare = "rel:0.3",
-        note = string.format("Sim 13 %.3g fJ over t <= %g s, Sim 8 %.3g fJ over t <= %g s; thesis: 'approximately twice'",
-          late_mean(s13), s13.t, late_mean(s8), s8.t),
+        note = string.format("Sim 13 %.3g %s over t <= %g s, Sim 8 %.3g %s over t <= %g s; thesis: 'approximately twice'",
+          late_mean(s13), U.energy, s13.t, late_mean(s8), U.energy, s8.t),
         why = "depends on the tether reading (Reading 2) and the run length" }
     end
   end
@@ -441,12 +445,12 @@ end
 
 local function viscosity_prose(d, p)
   local std = d.standard
-  p(string.format("Free relaxation: at mu = 8.9e-8 g/(um s), %d of the %d rows of Tables 4.3-4.6 come out " ..
+  p(string.format("Free relaxation: at mu = 8.9e-8 " .. U.viscosity .. ", %d of the %d rows of Tables 4.3-4.6 come out " ..
     "step-exact as completed steps + 1 (standard case: %s completed, printed %s).", d.exact, d.rows,
     fmt(std and std.completed), fmt(std and std.printed)))
   if not d.waves then return end
   p(" Waves, run under each base viscosity (Sim 6 = base x 100, Sim 7 = base / 10):\n")
-  p("| sim | thesis v (um/s) | v at base 8.9e-8 | v at base 8.9e-7 | x amplitude node 1 / node 100, base 8.9e-8 (um) | same, base 8.9e-7 | E max 8.9e-8 / 8.9e-7 (fJ) |")
+  p("| sim | thesis v (um/s) | v at base 8.9e-8 | v at base 8.9e-7 | x amplitude node 1 / node 100, base 8.9e-8 (um) | same, base 8.9e-7 | E max 8.9e-8 / 8.9e-7 (" .. U.energy .. ") |")
   p("|---|---|---|---|---|---|---|")
   local function amp(r)
     if not r then return "-" end
@@ -474,15 +478,15 @@ end
 local function tether_prose(d, p)
   local want = d.want
   for _, c in ipairs(d.cases) do
-    p(string.format("Case 3, reading (%s) (%s): E(0) = %s fJ, E(%g s) = %s, E(%g s) = %s " ..
-      "(change over that last 0.5 ms: %+.1f%%); at t = %g s: %s fJ.", c.reading, c.note,
-      fmt(c.e0), c.t1, fmt(c.e1), want.t, fmt(c.e2), 100 * c.change, c.t, fmt(c.e_end)))
+    p(string.format("Case 3, reading (%s) (%s): E(0) = %s %s, E(%g s) = %s, E(%g s) = %s " ..
+      "(change over that last 0.5 ms: %+.1f%%); at t = %g s: %s.", c.reading, c.note,
+      fmt(c.e0), U.energy, c.t1, fmt(c.e1), want.t, fmt(c.e2), 100 * c.change, c.t, fmt(c.e_end)))
   end
   p(string.format(" The thesis: Case 3 'levels off at approximately %s fJ in %s s'. A tether S = %g at mu = %s is " ..
     "unstable for forward Euler (dt S/(4 pi mu eps) = %.2g > 2), so it is not a candidate.",
     as_printed(want.energy), as_printed(want.t), d.S, as_printed(d.mu), d.stability))
   if d.best then
-    p(string.format(" Closer to a levelled-off energy near %s fJ at %s s (log distance plus 10 x the late " ..
+    p(string.format(" Closer to a levelled-off energy near %s at %s s (log distance plus 10 x the late " ..
       "relative change): reading (%s).", as_printed(want.energy), as_printed(want.t), d.best))
   end
 end
@@ -512,11 +516,11 @@ local function a3_prose(d, p)
     local list = {}
     for i, v in ipairs(d.found) do list[i] = string.format("%.4g e-3", v * 1e3) end
     p("A count of " .. printed .. " is reached at a3 = " .. table.concat(list, " or ") ..
-      " pN um^2 (bisection over our runs). ")
+      " " .. U.bending_modulus .. " (bisection over our runs). ")
   else
     p("No a3 in those ranges gives " .. printed .. ". ")
   end
-  p(string.format("Over %d steps at a3 = %ge-3 the energy crosses 1e-2 fJ %d time(s), first after %s completed steps, " ..
+  p(string.format("Over %d steps at a3 = %ge-3 the energy crosses the level 1e-2 %d time(s), first after %s completed steps, " ..
     "so %s. With every other entry matching completed + 1, the printed %s is not a counting convention: it " ..
     "belongs to another parameter set or is a transcription error.", d.window, d.a3, d.crossings, fmt(d.first),
     d.crossings == 1 and "no later recrossing could give a larger count" or "the energy recrosses the level", printed))
@@ -628,6 +632,11 @@ function report.run(opts)
     mode .. (mode == "quick" and " (short runs: speeds and energies from shorter windows than the full report)" or "")
     .. ".")
   p("")
+  p(string.format("Units: the thesis' (decagram, um, s; rodlab.units.thesis): energies in %s = 10 fJ, which " ..
+    "the thesis labels \"fJ\" (its numbers are in this unit and are compared as printed), viscosity in %s " ..
+    "(water 8.9e-8), a in %s, b in %s, tether stiffness in %s.", U.energy, U.viscosity, U.bending_modulus,
+    U.force, U.stiffness))
+  p("")
   p("Conventions: step counts are completed steps + 1 (the thesis printed the index of the step whose " ..
     "pre-update energy passed the test). Speeds are node-1 displacement over the stated window of whole periods " ..
     "after the first two periods. 'reproduced' means equal (step counts) or within the stated tolerance; " ..
@@ -681,7 +690,7 @@ function report.run(opts)
   p("")
   if series_ok then
     local S = thesis.section_4_1
-    p(string.format("Fig. 4.2 / 4.3 from a relaxation to E <= 1e-4 fJ (%d steps, t = %.4g s; helix radius %.4f um, " ..
+    p(string.format("Fig. 4.2 / 4.3 from a relaxation to E <= 1e-4 (%d steps, t = %.4g s; helix radius %.4f um, " ..
       "axial distance per turn %.4f um; target %.4f, %.4f):", series.steps, series.t, series.fit.radius,
       series.fit.rise, helix.to_rh(math.sqrt(S.k1 ^ 2 + S.k2 ^ 2), S.k3)))
     p("")

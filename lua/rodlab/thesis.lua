@@ -22,7 +22,7 @@ thesis.standard = {
 }
 
 -- Section 4.1's relaxation: Omega (1/um) and the stop criterion E <= stop
--- (fJ), within max_steps.
+-- (thesis units, 10 fJ), within max_steps.
 thesis.section_4_1 = { k1 = 1, k2 = 0, k3 = math.pi / 2, stop = 1e-2, max_steps = 200000 }
 
 -- The two stable readings of the tethered runs (reading 2).
@@ -30,6 +30,10 @@ thesis.readings = {
   a = { mu = 8.9e-7, S = 50, note = "mu = 8.9e-7 as Table 4.7 prints, point force S = 50" },
   b = { mu = 8.9e-8, S = 5, note = "mu = 8.9e-8, tether in the force density: S ds = 5" },
 }
+
+-- The labels of the thesis' units (rodlab.units.thesis.label: energy
+-- "dag um^2 s^-2" = 10 fJ, which the thesis calls fJ), for printed output.
+thesis.units = rodlab.units.thesis.label
 
 -- Wall clock in seconds (os.clock is CPU time, which counts both threads).
 thesis.now = rodlab.clock
@@ -118,7 +122,7 @@ function thesis.free_rod(P)
 end
 
 -- Section 4.1: a free straight rod with constant Omega relaxing until the
--- total energy is at or below P.stop fJ (checked after every step).
+-- total energy is at or below P.stop (checked after every step).
 -- Returns { steps = completed, thesis_steps = completed + 1, t, energy, fit }.
 function thesis.relax(P, path)
   local sim, rod = thesis.free_rod(P)
@@ -219,14 +223,14 @@ function thesis.relax_sweep(spec)
     local label = string.format("%s = %g", table.concat(spec.vary, " = "), v * spec.scale)
     local steps = published.steps(printed, v)
     result.rows[#result.rows + 1] = thesis.row {
-      label = label, quantity = "steps to E <= " .. P.stop .. " fJ (completed + 1)",
+      label = label, quantity = "steps to E <= " .. P.stop .. " " .. thesis.units.energy .. " (completed + 1)",
       thesis = steps, where = steps and printed.where, ours = r.stopped and r.thesis_steps or nil,
       compare = "exact",
       note = r.error or (not r.stopped and "did not reach the criterion in " .. P.max_steps .. " steps") or nil }
     r.label, r.value = label, v
     result.runs[#result.runs + 1] = r
-    print(string.format("%s  %-22s completed %6d  thesis convention %6d  published %s  E = %.4g fJ  %.2f s",
-      spec.id, label, r.steps, r.thesis_steps, tostring(steps or "-"), r.energy.total, r.wall))
+    print(string.format("%s  %-22s completed %6d  thesis convention %6d  published %s  E = %.4g %s  %.2f s",
+      spec.id, label, r.steps, r.thesis_steps, tostring(steps or "-"), r.energy.total, thesis.units.energy, r.wall))
   end
   return result
 end

@@ -2,13 +2,13 @@
 -- curvature only, Omega = (kappa1, 0, 0) um^-1, kappa1 in 5, 10, 15, 30, 45.
 -- The text says tethered, the caption free: both are run (ends=free,tethered;
 -- the tether under reading (b) of thesis-simulations.md, mu = 8.9e-8
--- g um^-1 s^-1 with S ds = 5 pN/um; the free rod at mu = 8.9e-8, reading 1).
+-- dag um^-1 s^-1 with S ds = 5 dag s^-2; the free rod at mu = 8.9e-8, reading 1).
 -- Reported: the minimum distance between nodes at least `gap` = 10 apart
 -- (1 um of arc) at t_end, and whether it falls below contact = 0.1 um
 -- (self-contact, Fig. 4.12). Note kappa1 ds = 4.5 rad per segment at
 -- kappa1 = 45: the discretisation cannot resolve that loop.
 -- Other parameters: n = 100, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
--- a = 3.5e-3 pN um^2, b = 0.8 pN, t_end = 0.002 s.
+-- a = 3.5e-3 dag um^3 s^-2, b = 0.8 dag um s^-2, t_end = 0.002 s.
 --   rodlab run scenarios/thesis/curvature_only.lua kappas=5 ends=free
 local thesis = require("rodlab.thesis")
 local analysis = require("rodlab.analysis")
@@ -39,7 +39,8 @@ for _, e in ipairs(ends) do
       result.rows[#result.rows + 1] = thesis.row {
         label = label, quantity = "self-contact (min distance, nodes >= " .. P.gap .. " apart)",
         ours = contact, compare = "none",
-        note = string.format("min distance %.3g um between nodes %d and %d; E end %.3g fJ", d, i, j, r.energy.total) }
+        note = string.format("min distance %.3g um between nodes %d and %d; E end %.3g %s", d, i, j, r.energy.total,
+                             thesis.units.energy) }
       print(string.format("%s: min distance %.3g um (nodes %d, %d), %s, %.1f s", label, d, i, j, contact, r.wall))
     end
   end

@@ -1,10 +1,10 @@
 -- Thesis Section 4.1, Table 4.6, Fig. 4.4 (f): the relaxation of Section 4.1
 -- (free straight rod, Omega = (1, 0, pi/2) um^-1) with the stretch modulus
--- b3 varied: 0.4, 0.8, 1.2 pN. Reported: steps until total energy
--- <= 1e-2 fJ, as completed steps + 1 (the thesis' iStep convention).
+-- b3 varied: 0.4, 0.8, 1.2 dag um s^-2. Reported: steps until total energy
+-- <= 1e-2 (thesis units, 10 fJ), as completed steps + 1 (the thesis' iStep convention).
 -- Other parameters: n = 100, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
--- a1 = a2 = a3 = 3.5e-3 pN um^2, b1 = b2 = 0.8 pN, free ends,
--- mu = 8.9e-8 g um^-1 s^-1 (reading 1).
+-- a1 = a2 = a3 = 3.5e-3 dag um^3 s^-2, b1 = b2 = 0.8 dag um s^-2, free ends,
+-- mu = 8.9e-8 dag um^-1 s^-1 (reading 1).
 --   rodlab run scenarios/thesis/table_4_6.lua values=1.2
 local thesis = require("rodlab.thesis")
 local published = require("rodlab.published")

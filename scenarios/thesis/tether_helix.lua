@@ -6,7 +6,7 @@
 -- loops (three major loops). Table 4.8's prescribed radii 0.38, 0.73, 0.04 um
 -- do not follow from its Omega (Eq. 4.7-4.8 give 0.308, 0.107, 0.030).
 -- Parameters: n = 150, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
--- a = 3.5e-3 pN um^2, b = 0.8 pN, t_end = 0.01 s, samples every 1000 steps.
+-- a = 3.5e-3 dag um^3 s^-2, b = 0.8 dag um s^-2, t_end = 0.01 s, samples every 1000 steps.
 -- Reading 2: both tether readings, (a) mu = 8.9e-7, S = 50 and (b)
 -- mu = 8.9e-8, S ds = 5 (readings=a,b).
 --   rodlab run scenarios/thesis/tether_helix.lua cases=4 readings=b
@@ -65,13 +65,13 @@ for _, c in ipairs(cases) do
       local imax, kmax = 1, 0
       for i = 1, #kap do if kap[i] > kmax then imax, kmax = i, kap[i] end end
       local loops = #analysis.peaks(kap, 2 * math.sqrt(P.k1 ^ 2))
-      print(string.format("%s: turns %.2f, bend %.3g -> max %.3g -> %.3g fJ, E end %.3g, max curvature %.3g at node %d, %d peaks, %.1f s",
-        label, turns, b0, bmax, bend, r.energy.total, kmax, imax + 1, loops, r.wall))
+      print(string.format("%s: turns %.2f, bend %.3g -> max %.3g -> %.3g %s, E end %.3g, max curvature %.3g at node %d, %d peaks, %.1f s",
+        label, turns, b0, bmax, bend, thesis.units.energy, r.energy.total, kmax, imax + 1, loops, r.wall))
       if c == 4 then
         row { label = label, quantity = "turns reached", thesis = fig48.turns, where = fig48.where, ours = turns,
               compare = "rel:0.1",
-              note = string.format("initial turns %.2f; bend energy %.3g -> max %.3g -> %.3g fJ (thesis: rises, then falls)",
-                start_turns, b0, bmax, bend),
+              note = string.format("initial turns %.2f; bend energy %.3g -> max %.3g -> %.3g %s (thesis: rises, then falls)",
+                start_turns, b0, bmax, bend, thesis.units.energy),
               why = "turns about one mean axis; the Eq. 4.10 start has the opposite handedness to Omega (start row)" }
       elseif c == 5 then
         row { label = label, quantity = "node of maximum curvature (thesis: buckles near the bottom)",

@@ -3,15 +3,15 @@
 -- (Eq. 4.6) with Omega = (kappa, 0, tau) from (r, h) by Eq. 4.7-4.8:
 -- Case 1 (0.5, 5) um, Case 2 (0.5, 2.5) um, Case 3 (0.05, 1) um.
 -- Thesis outcomes: Case 1 a stable helix, Case 2 buckles near the tether
--- (M = 250: near node 100), Case 3 loops, energy levelling off near 0.15 fJ
+-- (M = 250: near node 100), Case 3 loops, energy levelling off near 0.15 (the thesis' "fJ", 10 fJ)
 -- by t = 0.002 s (Fig. 4.6); q = 2.1509, 2.3264, 13.6525 turns (Eq. 4.9 with
 -- L = M ds), tau = 0.9010, 0.9745, 5.7188 um^-1.
 -- Parameters: n = 150 nodes (n=250 for Fig. 4.10), ds = 0.1 um, dt = 1e-7 s,
--- eps = 0.5 um, a = 3.5e-3 pN um^2, b = 0.8 pN, t_end = 0.01 s, samples and
+-- eps = 0.5 um, a = 3.5e-3 dag um^3 s^-2, b = 0.8 dag um s^-2, t_end = 0.01 s, samples and
 -- output every 1000 steps; the buckle is located at the curvature maximum
 -- outside the last trim = 5 nodes (the free end's boundary layer). Reading 2 of thesis-simulations.md: both stable
--- readings are run (readings=a,b): (a) mu = 8.9e-7 g um^-1 s^-1, S = 50 pN/um
--- as printed; (b) mu = 8.9e-8, S ds = 5 pN/um (tether in the force density).
+-- readings are run (readings=a,b): (a) mu = 8.9e-7 dag um^-1 s^-1, S = 50
+-- dag s^-2 as printed; (b) mu = 8.9e-8, S ds = 5 dag s^-2 (tether in the force density).
 -- S = 50 at mu = 8.9e-8 is unstable for forward Euler (see model.md).
 --   rodlab run scenarios/thesis/tether_straight.lua cases=3 readings=b t_end=0.002
 local thesis = require("rodlab.thesis")
@@ -62,12 +62,12 @@ for _, c in ipairs(cases) do
       local e2 = thesis.at(r.data, "total", e3.t)
       local loops = #analysis.peaks(kap, 2 * kappa)
       local dmin = analysis.min_distance(r.pos, 10)
-      print(string.format("%s: E(0) = %.4g, E(%g) = %.4g, E(end) = %.4g fJ, max curvature %.3g at node %d, %d peaks > 2 kappa, min distance (|i-j|>=10) %.3g um, %.1f s",
-        label, e0, e3.t, e2, r.energy.total, kmax, r.buckle_node, loops, dmin, r.wall))
+      print(string.format("%s: E(0) = %.4g, E(%g) = %.4g, E(end) = %.4g %s, max curvature %.3g at node %d, %d peaks > 2 kappa, min distance (|i-j|>=10) %.3g um, %.1f s",
+        label, e0, e3.t, e2, r.energy.total, thesis.units.energy, kmax, r.buckle_node, loops, dmin, r.wall))
       if c == 3 then
-        row { label = label, quantity = "total energy at t = " .. e3.t .. " s, fJ (levels off)",
+        row { label = label, quantity = "total energy at t = " .. e3.t .. " s, " .. thesis.units.energy .. " (levels off)",
               thesis = e3.energy, where = e3.where, ours = e2, compare = "rel:0.2",
-              note = string.format("E(0) = %.3g, E(t_end = %g s) = %.3g fJ", e0, r.t, r.energy.total),
+              note = string.format("E(0) = %.3g, E(t_end = %g s) = %.3g %s", e0, r.t, r.energy.total, thesis.units.energy),
               why = "the tether reading decides it (see Reading 2)" }
         row { label = label, quantity = "curvature peaks above 2 kappa (loops)",
               thesis = long and fig411.loops or nil, where = long and fig411.where or nil, ours = loops,

@@ -2,13 +2,13 @@
 -- straight rod (Eq. 4.1) driven by the helical bending wave of Eq. 4.11,
 -- Omega(s,t) = (kappa cos(tau(s + sigma t)), -kappa sin(tau(s + sigma t)), 0).
 -- Standard set (Table 4.9): n = 100, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
--- a = 3.5e-3 pN um^2, b = 0.8 pN, (r, p) = (1, 3) um -> kappa = 0.1,
+-- a = 3.5e-3 dag um^3 s^-2, b = 0.8 dag um s^-2, (r, p) = (1, 3) um -> kappa = 0.1,
 -- tau = 0.3 um^-1 by Eq. 4.13, sigma = 2e4 um/s.
 -- Sim 2-4: sigma = 5e4, 1e5, 2e5; Sim 5: a1 = a2 = 5.5e-3; Sim 6: mu x100;
 -- Sim 7: mu /10; Sim 8: (0.5, 2.5), sigma = 2e4; Sim 9: sigma = -1000;
 -- Sim 10: sigma = -2e4. Reading 3: (0.5, 2.5) is read by Eq. 4.7-4.8,
 -- (kappa, tau) = (1.2245, 0.9745), which the printed periods 2 pi/(0.9745
--- sigma) confirm. Reading 1: the base viscosity mu_base = 8.9e-8 g um^-1 s^-1;
+-- sigma) confirm. Reading 1: the base viscosity mu_base = 8.9e-8 dag um^-1 s^-1;
 -- Sims 6 and 7 scale it (the report also runs mu_base = 8.9e-7 to settle it).
 -- Reported: period T = 2 pi/(tau |sigma|); swimming speed of node 1 over the
 -- whole periods after the first `skip` periods (default 2) up to t_end, and
@@ -79,8 +79,8 @@ for _, i in ipairs(sims) do
     local note
     if ok then
       r.v, r.window = v, win
-      note = string.format("window %.4g-%.4g s (%d periods); displacement/t_end %.4g um/s; x amplitude nodes 1/%d/%d: %.3g/%.3g/%.3g um; E max %.3g, end %.3g fJ; towards %s",
-        win.t0, win.t1, win.periods, vt, r.mid, Q.n, amp[1], amp[2], amp[3], r.emax, r.energy.total,
+      note = string.format("window %.4g-%.4g s (%d periods); displacement/t_end %.4g um/s; x amplitude nodes 1/%d/%d: %.3g/%.3g/%.3g um; E max %.3g, end %.3g %s; towards %s",
+        win.t0, win.t1, win.periods, vt, r.mid, Q.n, amp[1], amp[2], amp[3], r.emax, r.energy.total, thesis.units.energy,
         analysis.direction(vel))
     else
       r.v = vt

@@ -4,11 +4,11 @@
 -- (Eq. 4.13), T = 4.1888e-4 s; Sim 12: sigma = 1e5, (1, 3), T = 2.0944e-4;
 -- Sim 13: sigma = 2e4, (0.5, 2.5), T = 3.2239e-4, energy about twice Sim 8's;
 -- Sim 14: sigma = 1e4, T = 6.4478e-4, mid-point amplitude grows to 1.5 by
--- t = 0.2 s, energy ~0.035 fJ; Sim 15: sigma = -1000, T = 0.0065, shape at
+-- t = 0.2 s, energy ~0.035 (the thesis' "fJ", 10 fJ); Sim 15: sigma = -1000, T = 0.0065, shape at
 -- 0.1 s; Sim 16: sigma = -2e4, T = 3.2239e-4, buckles by 0.002 s, energy
--- ~0.14 fJ. (0.5, 2.5) is read as (kappa, tau) = (1.2245, 0.9745) (reading
+-- ~0.14. (0.5, 2.5) is read as (kappa, tau) = (1.2245, 0.9745) (reading
 -- 3). Other parameters: n = 100, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
--- a = 3.5e-3 pN um^2, b = 0.8 pN. Tether readings (reading 2): (a)
+-- a = 3.5e-3 dag um^3 s^-2, b = 0.8 dag um s^-2. Tether readings (reading 2): (a)
 -- mu = 8.9e-7, S = 50; (b) mu = 8.9e-8, S ds = 5 (readings=a,b).
 -- t_end = 0.01 s (Sim 14: t_end14 = 0.2 s = 2e6 steps, Sim 15: t_end15 = 0.1).
 --   rodlab run scenarios/thesis/wave_tethered.lua sims=16 readings=b t_end=0.002
@@ -56,12 +56,12 @@ for _, i in ipairs(sims) do
     else
       local d = r.data
       local amp = analysis.amplitude(d.t, analysis.component(d.X[r.mid], 1))
-      local note = string.format("t_end %g s; E end %.3g fJ, max %.3g; mid-node x amplitude %.3g um; node-1 drift %.3g um",
-        r.t, r.energy.total, thesis.max(d.total), amp, math.sqrt(r.pos[1][1] ^ 2 + r.pos[1][2] ^ 2 + r.pos[1][3] ^ 2))
+      local note = string.format("t_end %g s; E end %.3g %s, max %.3g; mid-node x amplitude %.3g um; node-1 drift %.3g um",
+        r.t, r.energy.total, thesis.units.energy, thesis.max(d.total), amp, math.sqrt(r.pos[1][1] ^ 2 + r.pos[1][2] ^ 2 + r.pos[1][3] ^ 2))
       local why = "depends on the tether reading (Reading 2) and t_end"
       local text = sp.text or {}
       if text.energy then
-        row { label = label, quantity = "total energy at t_end, fJ", thesis = text.energy, where = text.where,
+        row { label = label, quantity = "total energy at t_end, " .. thesis.units.energy, thesis = text.energy, where = text.where,
               ours = r.energy.total, compare = "rel:0.3", note = note, why = why }
       end
       if text.amplitude then
@@ -69,7 +69,7 @@ for _, i in ipairs(sims) do
               ours = amp, compare = "rel:0.3", why = why }
       end
       if not sp.text then
-        row { label = label, quantity = "total energy at t_end, fJ", ours = r.energy.total, compare = "none",
+        row { label = label, quantity = "total energy at t_end, " .. thesis.units.energy, ours = r.energy.total, compare = "none",
               note = note }
       end
       print(label .. ": " .. note .. string.format("; %.1f s", r.wall))

@@ -15,7 +15,7 @@ local out = report.run {
 local f <close> = assert(io.open(out, "r"))
 local text = f:read("a")
 local function has(s) return text:find(s, 1, true) ~= nil end
-T.check(has("| a1 = a2 = 0.0035 | steps to E <= 0.01 fJ (completed + 1) | 5406 | Table 4.3 | 5406 |"),
+T.check(has("| a1 = a2 = 0.0035 | steps to E <= 0.01 dag um^2 s^-2 (completed + 1) | 5406 | Table 4.3 | 5406 |"),
   "the scenario that ran has its rows")
 T.check(has("## table_4_4\n\nFailed: ") and has("nonsense"), "a scenario given an unknown parameter is shown as failed")
 T.check(has("## no_such_scenario\n\nFailed: ") and has("no_such_scenario.lua"),
