@@ -1,5 +1,6 @@
 -- The reproduction report: runs the thesis scenarios in this process
--- (rodlab.scenario), compares every row with the thesis (rodlab.published),
+-- (rodlab.scenario; Tables 4.3-4.6 are sweeps, run afresh, whose results
+-- tables give their rows), compares every row with the thesis (rodlab.published),
 -- settles the readings with the runs' own numbers, draws the figures, and
 -- writes docs/REPRODUCTION.md. Nothing here is a result: every number in
 -- the output comes from a run made by this call, or from rodlab.published.
@@ -26,12 +27,13 @@ local ODD_A3, STANDARD_A = 35.5, 3.5
 
 -- What to run. quick: the short runs CI can afford; full: everything but the
 -- two 2e6-step runs unless long is set. Each job: scenario, overrides,
--- and, for jobs left out, the steps they need.
+-- and, for jobs left out, the steps they need. The table sweeps never
+-- resume: a report recomputes every case.
 local function jobs(mode)
   local quick = mode == "quick"
+  local tables = { every = 100, resume = false }
   return {
-    { "table_4_3", { every = 100 } }, { "table_4_4", { every = 100 } }, { "table_4_5", { every = 100 } },
-    { "table_4_6", { every = 100 } },
+    { "table_4_3", tables }, { "table_4_4", tables }, { "table_4_5", tables }, { "table_4_6", tables },
     { "wave_free", { sims = "1,6,7", t_end = quick and 0.004 or 0.01, tag = "" }, key = "wave_mu8" },
     { "wave_free", { sims = "1,6,7", t_end = quick and 0.004 or 0.01, mu_base = 8.9e-7, tag = "_mu7" },
       key = "wave_mu7" },
@@ -129,12 +131,18 @@ local function exists(path)
   return f ~= nil
 end
 
--- Per-step cost at n = 100 from the relaxation runs, for the estimates of
--- runs left out (the sum is O(n^2)).
+-- Per-step cost at n = 100 from the relaxation sweeps (their wall time
+-- over their cases' steps), for the estimates of runs left out (the sum is
+-- O(n^2)).
 local function step_cost(R)
   local wall, steps = 0, 0
   for _, key in ipairs { "table_4_3", "table_4_4" } do
-    for _, r in ipairs(runs_of(R, key) or {}) do wall, steps = wall + r.wall, steps + r.steps end
+    if R[key] then
+      wall = wall + R[key].wall
+      for _, r in ipairs(R[key].runs) do
+        if r.status == "done" then steps = steps + r.steps end
+      end
+    end
   end
   return steps > 0 and wall / steps or nil
 end
@@ -147,13 +155,12 @@ end
 
 -- Table 4.4's odd entry: the values of a3 whose count matches the printed
 -- one, by bisection on each monotone branch of steps(a3) that brackets it
--- (falling from 5.5e-3 to 25.5e-3, rising from 37.5e-3 to 80e-3). Returns
--- a list of a3 values and the counts at the branch ends.
-local function a3_for(root, target)
+-- (falling from 5.5e-3 to 25.5e-3, rising from 37.5e-3 to 80e-3), of
+-- Table 4.4's relaxation without output files. Returns a list of a3 values
+-- and the counts at the branch ends.
+local function a3_for(target)
   local function steps(a3)
-    local r = scenario.run(root .. "/scenarios/thesis/table_4_4.lua",
-      { values = string.format("%.6g", a3 * 1e3), outdir = "" })
-    return r.runs[1].thesis_steps
+    return thesis.relax(section_4_1 { a3 = a3 }, "").thesis_steps
   end
   local found, ends = {}, {}
   for _, br in ipairs { { 5.5e-3, 25.5e-3 }, { 37.5e-3, 80e-3 } } do
@@ -228,9 +235,10 @@ local function relax_series(figdir)
   return { steps = sim.steps, t = sim.t, wall = wall, fit = helix.fit(rod:positions()) }
 end
 
--- Figures from the runs' HDF5 files (those that exist). Returns the list of
+-- Figures from the runs' HDF5 files (those that exist): the cases of the
+-- table sweeps in R, the other runs' in rundir. Returns the list of
 -- { name =, caption = } drawn.
-local function figures(figdir, rundir)
+local function figures(figdir, rundir, R)
   local made = {}
   -- draw(out) draws one figure into out
   local function draw(name, caption, fn)
@@ -243,11 +251,15 @@ local function figures(figdir, rundir)
     end
     made[#made + 1] = { name = name, caption = caption }
   end
-  local function try(kind, file, name, opts, caption)
-    local path = rundir .. "/" .. file .. ".h5"
-    if exists(path) then
+  -- the figure of the run whose file is `path` (nil: none), if it exists
+  local function try_path(kind, path, name, opts, caption)
+    if path and exists(path) then
       draw(name, caption, function(out) return plot[kind](path, out, opts) end)
     end
+  end
+  -- the same of rundir/file.h5
+  local function try(kind, file, name, opts, caption)
+    try_path(kind, rundir .. "/" .. file .. ".h5", name, opts, caption)
   end
   -- Fig. 4.4: energy of each varied modulus, one plot per table and component
   for _, tb in ipairs { { "table_4_3", "a1 = a2 = %s e-3", "bend" }, { "table_4_4", "a3 = %s e-3", "twist" },
@@ -255,9 +267,10 @@ local function figures(figdir, rundir)
     local id, label, component = tb[1], tb[2], tb[3]
     for _, what in ipairs { "total", component } do
       local files, labels = {}, {}
-      for _, v in ipairs(published[id].values) do
-        local path = rundir .. "/" .. id .. "_" .. tostring(v) .. ".h5"
-        if exists(path) then files[#files + 1], labels[#labels + 1] = path, string.format(label, tostring(v)) end
+      for _, r in ipairs(runs_of(R, id) or {}) do
+        if r.path and exists(r.path) then
+          files[#files + 1], labels[#labels + 1] = r.path, string.format(label, tostring(r.value))
+        end
       end
       if #files > 0 then
         draw("fig4_4_" .. id .. "_" .. what, "Fig. 4.4: " .. what .. " energy, " .. id:gsub("_", " "),
@@ -265,8 +278,10 @@ local function figures(figdir, rundir)
       end
     end
   end
-  try("energy", "table_4_3_3.5", "fig4_2_energy", nil, "Section 4.1 standard case: energy split vs time (Fig. 4.2 a)")
-  try("shape", "table_4_3_3.5", "fig4_1_shape", nil, "Section 4.1: shape at E <= 1e-2 " .. U.energy .. " with velocities (Fig. 4.1)")
+  local standard = find(runs_of(R, "table_4_3"), function(r) return r.value == STANDARD_A end)
+  local std = standard and standard.path
+  try_path("energy", std, "fig4_2_energy", nil, "Section 4.1 standard case: energy split vs time (Fig. 4.2 a)")
+  try_path("shape", std, "fig4_1_shape", nil, "Section 4.1: shape at E <= 1e-2 " .. U.energy .. " with velocities (Fig. 4.1)")
   try("curvature", "tether_straight_n150_case2_b", "fig4_7_case2", nil, "Case 2, reading (b): curvature along the rod at t_end (Fig. 4.7)")
   try("curvature", "tether_straight_n150_case3_b", "fig4_7_case3", nil, "Case 3, reading (b): curvature along the rod (Fig. 4.7)")
   try("energy", "tether_straight_n150_case3_b", "fig4_6_case3_b", nil, "Case 3, reading (b): energy vs time (Fig. 4.6 c)")
@@ -611,11 +626,11 @@ function report.run(opts)
   end
   local a3 = {}
   do
-    local ok, found, ends = pcall(a3_for, root, published.steps(published.table_4_4, ODD_A3))
+    local ok, found, ends = pcall(a3_for, published.steps(published.table_4_4, ODD_A3))
     if ok then a3.found, a3.ends = found, ends else a3.error = found end
   end
   local series_ok, series = pcall(relax_series, figdir)
-  local figs = figures(figdir, rundir)
+  local figs = figures(figdir, rundir, R)
   local cost = step_cost(R)
   local figlink = link_path(out, figdir)
 

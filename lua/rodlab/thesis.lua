@@ -203,35 +203,69 @@ function thesis.row(r)
   return r
 end
 
--- Tables 4.3-4.6: a sweep of the Section 4.1 relaxation over one modulus
--- (spec.vary: the keys set to each value, times spec.scale) against the
--- published table spec.published (rodlab.published). Reads the standard
--- parameters, Omega and the stop criterion from the command line;
--- values=v1,v2 restricts the sweep. Returns the scenario's result table.
-function thesis.relax_sweep(spec)
-  local P = thesis.params(thesis.with(thesis.section_4_1, { every = 500, outdir = "runs" }))
-  local printed = spec.published
-  local values = thesis.list("values", table.concat(printed.values, ","))
-  local result = { id = spec.id, title = spec.title, rows = {}, runs = {}, wall = 0 }
-  for _, v in ipairs(values) do
-    local varied = {}
-    for _, key in ipairs(spec.vary) do varied[key] = v * spec.scale end
-    local Q = thesis.with(P, varied)
-    local name = string.format("%s_%s", spec.id, tostring(v))
-    local r = thesis.relax(Q, thesis.path(P.outdir, name))
-    result.wall = result.wall + r.wall
-    local label = string.format("%s = %g", table.concat(spec.vary, " = "), v * spec.scale)
-    local steps = published.steps(printed, v)
+-- Tables 4.3-4.6 are sweeps (rodlab.sweep) of the Section 4.1 relaxation
+-- over one modulus, one script each (scenarios/thesis/table_4_*.lua),
+-- described by a table T: id, title, published (its rodlab.published
+-- table), param (the sweep's parameter: the modulus as the table prints
+-- it), vary (the moduli set to param * scale) and scale.
+
+-- The parameters of table T's script, each a name=value override: the
+-- standard set, Omega and the stop criterion of Section 4.1, every (steps
+-- between records), outdir and resume (true: keep the cases whose record
+-- says done; their names carry only the modulus, so a run with other
+-- parameters must not resume). P.output is the sweep, OUTDIR/ID (outdir =
+-- "": ./ID, and the cases write no HDF5 file).
+function thesis.table_params(T)
+  local P = thesis.params(thesis.with(thesis.section_4_1, { every = 500, outdir = "runs", resume = false }))
+  P.output = (P.outdir ~= "" and P.outdir or ".") .. "/" .. T.id
+  return P
+end
+
+-- The case of table T at the printed value v, output at `out`: its results
+-- (scalars, for the sweep's table). A blow-up fails the case.
+function thesis.table_case(P, T, v, out)
+  local varied = {}
+  for _, key in ipairs(T.vary) do varied[key] = v * T.scale end
+  local r = thesis.relax(thesis.with(P, varied), P.outdir ~= "" and out or "")
+  if r.error then error(r.error, 0) end
+  local e = r.energy
+  return { steps = r.steps, thesis_steps = r.thesis_steps, t = r.t, stopped = r.stopped, reason = r.reason,
+           energy = e.total, bend = e.bend, twist = e.twist, shear = e.shear, stretch = e.stretch,
+           radius = r.fit.radius, rise = r.fit.rise }
+end
+
+-- The rows of table T against its published counts, from the sweep's
+-- results table t (rodlab.sweep's return value; nil in a process that did
+-- not write it: then nil). Prints them. Returns the scenario's result
+-- { id, title, rows, runs, wall, table = t }: runs[i] is the results row of
+-- case i with label, value (the printed modulus) and path (its HDF5 file,
+-- if the cases wrote one).
+function thesis.table_result(T, P, t, wall)
+  if not t then return nil end
+  local result = { id = T.id, title = T.title, rows = {}, runs = {}, wall = wall, table = t }
+  for _, c in ipairs(t.rows) do
+    local v = c[T.param]
+    local label = string.format("%s = %g", table.concat(T.vary, " = "), v * T.scale)
+    local steps = published.steps(T.published, v)
+    local done = c.status == "done" or c.status == "skipped"
+    local stopped = done and c.stopped == 1
     result.rows[#result.rows + 1] = thesis.row {
       label = label, quantity = "steps to E <= " .. P.stop .. " " .. thesis.units.energy .. " (completed + 1)",
-      thesis = steps, where = steps and printed.where, ours = r.stopped and r.thesis_steps or nil,
+      thesis = steps, where = steps and T.published.where, ours = stopped and c.thesis_steps or nil,
       compare = "exact",
-      note = r.error or (not r.stopped and "did not reach the criterion in " .. P.max_steps .. " steps") or nil }
-    r.label, r.value = label, v
-    result.runs[#result.runs + 1] = r
-    print(string.format("%s  %-22s completed %6d  thesis convention %6d  published %s  E = %.4g %s  %.2f s",
-      spec.id, label, r.steps, r.thesis_steps, tostring(steps or "-"), r.energy.total, thesis.units.energy, r.wall))
+      note = not done and c.status .. ": " .. c.message
+        or not stopped and "did not reach the criterion in " .. P.max_steps .. " steps" or nil }
+    c.label, c.value = label, v
+    c.path = P.outdir ~= "" and P.output .. "/" .. c.name .. ".h5" or nil
+    result.runs[#result.runs + 1] = c
+    if done then
+      print(string.format("%s  %-22s completed %6d  thesis convention %6d  published %s  E = %.4g %s",
+        T.id, label, c.steps, c.thesis_steps, tostring(steps or "-"), c.energy, thesis.units.energy))
+    else
+      print(string.format("%s  %-22s %s: %s", T.id, label, c.status, c.message))
+    end
   end
+  print(string.format("%s: results table %s, %s", T.id, t.path, t.csv))
   return result
 end
 
