@@ -47,6 +47,7 @@ if [ $mpi -eq 1 ]; then
   status=$?
   check "mpirun -n 2 exits 0" [ $status -eq 0 ]
   check "mpirun -n 2: the same table, byte for byte" same mpi
+  check "mpirun -n 2: the rows printed once, by rank 0" [ "$(grep -c '^table_4_3  a1 = a2 = ' out)" -eq 5 ]
 else
   echo "skipped: the MPI run (rodlab built without -DRL_MPI=ON, or no mpirun)"
 fi
