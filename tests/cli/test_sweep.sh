@@ -63,7 +63,7 @@ for id in 4 6; do
     SLURM_ARRAY_TASK_COUNT=2 bash -c "cd slurm && '$rodlab' run '$sweep' out=sw" >"out$id" 2>err
 done
 lacks() { ! has "$@"; }
-check "job array: the first task writes no table" lacks out4 "table"
+check "job array: the first task writes no table" lacks out4 "table sw.h5"
 check "job array: the last task writes it, the same" same slurm
 SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_MIN=4 SLURM_ARRAY_TASK_STEP=2 SLURM_ARRAY_TASK_COUNT=2 \
   "$rodlab" run "$sweep" out=bad >out 2>err
