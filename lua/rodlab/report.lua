@@ -1,5 +1,6 @@
 -- The reproduction report: runs the thesis scenarios in this process
--- (rodlab.scenario), compares every row with the thesis (rodlab.published),
+-- (rodlab.scenario; Tables 4.3-4.6 are sweeps, run afresh, whose results
+-- tables give their rows), compares every row with the thesis (rodlab.published),
 -- settles the readings with the runs' own numbers, draws the figures, and
 -- writes docs/REPRODUCTION.md. Nothing here is a result: every number in
 -- the output comes from a run made by this call, or from rodlab.published.
@@ -16,18 +17,23 @@ local published = require("rodlab.published")
 
 local report = {}
 
--- Table 4.4's entry that does not reproduce (a3 = 35.5e-3 pN um^2), and
+-- The thesis' units (decagram, um, s): energies in dag um^2 s^-2 = 10 fJ,
+-- which the thesis labels fJ.
+local U = thesis.units
+
+-- Table 4.4's entry that does not reproduce (a3 = 35.5e-3 dag um^3 s^-2), and
 -- Table 4.3's column of the standard set (a1 = a2 = 3.5e-3).
 local ODD_A3, STANDARD_A = 35.5, 3.5
 
 -- What to run. quick: the short runs CI can afford; full: everything but the
 -- two 2e6-step runs unless long is set. Each job: scenario, overrides,
--- and, for jobs left out, the steps they need.
+-- and, for jobs left out, the steps they need. The table sweeps never
+-- resume: a report recomputes every case.
 local function jobs(mode)
   local quick = mode == "quick"
+  local tables = { every = 100, resume = false }
   return {
-    { "table_4_3", { every = 100 } }, { "table_4_4", { every = 100 } }, { "table_4_5", { every = 100 } },
-    { "table_4_6", { every = 100 } },
+    { "table_4_3", tables }, { "table_4_4", tables }, { "table_4_5", tables }, { "table_4_6", tables },
     { "wave_free", { sims = "1,6,7", t_end = quick and 0.004 or 0.01, tag = "" }, key = "wave_mu8" },
     { "wave_free", { sims = "1,6,7", t_end = quick and 0.004 or 0.01, mu_base = 8.9e-7, tag = "_mu7" },
       key = "wave_mu7" },
@@ -125,12 +131,18 @@ local function exists(path)
   return f ~= nil
 end
 
--- Per-step cost at n = 100 from the relaxation runs, for the estimates of
--- runs left out (the sum is O(n^2)).
+-- Per-step cost at n = 100 from the relaxation sweeps (their wall time
+-- over their cases' steps), for the estimates of runs left out (the sum is
+-- O(n^2)).
 local function step_cost(R)
   local wall, steps = 0, 0
   for _, key in ipairs { "table_4_3", "table_4_4" } do
-    for _, r in ipairs(runs_of(R, key) or {}) do wall, steps = wall + r.wall, steps + r.steps end
+    if R[key] then
+      wall = wall + R[key].wall
+      for _, r in ipairs(R[key].runs) do
+        if r.status == "done" then steps = steps + r.steps end
+      end
+    end
   end
   return steps > 0 and wall / steps or nil
 end
@@ -143,13 +155,12 @@ end
 
 -- Table 4.4's odd entry: the values of a3 whose count matches the printed
 -- one, by bisection on each monotone branch of steps(a3) that brackets it
--- (falling from 5.5e-3 to 25.5e-3, rising from 37.5e-3 to 80e-3). Returns
--- a list of a3 values and the counts at the branch ends.
-local function a3_for(root, target)
+-- (falling from 5.5e-3 to 25.5e-3, rising from 37.5e-3 to 80e-3), of
+-- Table 4.4's relaxation without output files. Returns a list of a3 values
+-- and the counts at the branch ends.
+local function a3_for(target)
   local function steps(a3)
-    local r = scenario.run(root .. "/scenarios/thesis/table_4_4.lua",
-      { values = string.format("%.6g", a3 * 1e3), outdir = "" })
-    return r.runs[1].thesis_steps
+    return thesis.relax(section_4_1 { a3 = a3 }, "").thesis_steps
   end
   local found, ends = {}, {}
   for _, br in ipairs { { 5.5e-3, 25.5e-3 }, { 37.5e-3, 80e-3 } } do
@@ -181,7 +192,7 @@ local function crossings(a3, level, steps)
   return n, first
 end
 
--- Fig. 4.2/4.3: energy per third and end share over a relaxation to 1e-4 fJ.
+-- Fig. 4.2/4.3: energy per third and end share over a relaxation to E <= 1e-4.
 local function relax_series(figdir)
   local P = section_4_1()
   local sim, rod = thesis.free_rod(P)
@@ -218,15 +229,16 @@ local function relax_series(figdir)
     curves[#curves + 1] = { 4 + j, "bend, " .. seg, "lw 2 dt 2 lc rgb " .. colours[j] }
     curves[#curves + 1] = { 7 + j, "twist, " .. seg, "lw 2 dt 3 lc rgb " .. colours[j] }
   end
-  fig("fig4_2_thirds", "energy per third (fJ)", curves, true)
+  fig("fig4_2_thirds", "energy per third (" .. plot.unit(U.energy) .. ")", curves, true)
   fig("fig4_3_end_share", "share held by the two end segments",
     { { 11, "bend", "lw 2 dt 1" }, { 12, "twist", "lw 2 dt 2" } })
   return { steps = sim.steps, t = sim.t, wall = wall, fit = helix.fit(rod:positions()) }
 end
 
--- Figures from the runs' HDF5 files (those that exist). Returns the list of
+-- Figures from the runs' HDF5 files (those that exist): the cases of the
+-- table sweeps in R, the other runs' in rundir. Returns the list of
 -- { name =, caption = } drawn.
-local function figures(figdir, rundir)
+local function figures(figdir, rundir, R)
   local made = {}
   -- draw(out) draws one figure into out
   local function draw(name, caption, fn)
@@ -239,11 +251,15 @@ local function figures(figdir, rundir)
     end
     made[#made + 1] = { name = name, caption = caption }
   end
-  local function try(kind, file, name, opts, caption)
-    local path = rundir .. "/" .. file .. ".h5"
-    if exists(path) then
+  -- the figure of the run whose file is `path` (nil: none), if it exists
+  local function try_path(kind, path, name, opts, caption)
+    if path and exists(path) then
       draw(name, caption, function(out) return plot[kind](path, out, opts) end)
     end
+  end
+  -- the same of rundir/file.h5
+  local function try(kind, file, name, opts, caption)
+    try_path(kind, rundir .. "/" .. file .. ".h5", name, opts, caption)
   end
   -- Fig. 4.4: energy of each varied modulus, one plot per table and component
   for _, tb in ipairs { { "table_4_3", "a1 = a2 = %s e-3", "bend" }, { "table_4_4", "a3 = %s e-3", "twist" },
@@ -251,9 +267,10 @@ local function figures(figdir, rundir)
     local id, label, component = tb[1], tb[2], tb[3]
     for _, what in ipairs { "total", component } do
       local files, labels = {}, {}
-      for _, v in ipairs(published[id].values) do
-        local path = rundir .. "/" .. id .. "_" .. tostring(v) .. ".h5"
-        if exists(path) then files[#files + 1], labels[#labels + 1] = path, string.format(label, tostring(v)) end
+      for _, r in ipairs(runs_of(R, id) or {}) do
+        if r.path and exists(r.path) then
+          files[#files + 1], labels[#labels + 1] = r.path, string.format(label, tostring(r.value))
+        end
       end
       if #files > 0 then
         draw("fig4_4_" .. id .. "_" .. what, "Fig. 4.4: " .. what .. " energy, " .. id:gsub("_", " "),
@@ -261,8 +278,10 @@ local function figures(figdir, rundir)
       end
     end
   end
-  try("energy", "table_4_3_3.5", "fig4_2_energy", nil, "Section 4.1 standard case: energy split vs time (Fig. 4.2 a)")
-  try("shape", "table_4_3_3.5", "fig4_1_shape", nil, "Section 4.1: shape at E <= 1e-2 fJ with velocities (Fig. 4.1)")
+  local standard = find(runs_of(R, "table_4_3"), function(r) return r.value == STANDARD_A end)
+  local std = standard and standard.path
+  try_path("energy", std, "fig4_2_energy", nil, "Section 4.1 standard case: energy split vs time (Fig. 4.2 a)")
+  try_path("shape", std, "fig4_1_shape", nil, "Section 4.1: shape at E <= 1e-2 " .. U.energy .. " with velocities (Fig. 4.1)")
   try("curvature", "tether_straight_n150_case2_b", "fig4_7_case2", nil, "Case 2, reading (b): curvature along the rod at t_end (Fig. 4.7)")
   try("curvature", "tether_straight_n150_case3_b", "fig4_7_case3", nil, "Case 3, reading (b): curvature along the rod (Fig. 4.7)")
   try("energy", "tether_straight_n150_case3_b", "fig4_6_case3_b", nil, "Case 3, reading (b): energy vs time (Fig. 4.6 c)")
@@ -428,8 +447,8 @@ local function comparisons(R)
       rows[#rows + 1] = thesis.row {
         label = "Sim 13 (" .. rd .. ") / Sim 8", quantity = "ratio of mean energies over the second half of the run",
         thesis = ratio.ratio, where = ratio.where, ours = late_mean(s13) / late_mean(s8), compare = "rel:0.3",
-        note = string.format("Sim 13 %.3g fJ over t <= %g s, Sim 8 %.3g fJ over t <= %g s; thesis: 'approximately twice'",
-          late_mean(s13), s13.t, late_mean(s8), s8.t),
+        note = string.format("Sim 13 %.3g %s over t <= %g s, Sim 8 %.3g %s over t <= %g s; thesis: 'approximately twice'",
+          late_mean(s13), U.energy, s13.t, late_mean(s8), U.energy, s8.t),
         why = "depends on the tether reading (Reading 2) and the run length" }
     end
   end
@@ -441,12 +460,12 @@ end
 
 local function viscosity_prose(d, p)
   local std = d.standard
-  p(string.format("Free relaxation: at mu = 8.9e-8 g/(um s), %d of the %d rows of Tables 4.3-4.6 come out " ..
+  p(string.format("Free relaxation: at mu = 8.9e-8 " .. U.viscosity .. ", %d of the %d rows of Tables 4.3-4.6 come out " ..
     "step-exact as completed steps + 1 (standard case: %s completed, printed %s).", d.exact, d.rows,
     fmt(std and std.completed), fmt(std and std.printed)))
   if not d.waves then return end
   p(" Waves, run under each base viscosity (Sim 6 = base x 100, Sim 7 = base / 10):\n")
-  p("| sim | thesis v (um/s) | v at base 8.9e-8 | v at base 8.9e-7 | x amplitude node 1 / node 100, base 8.9e-8 (um) | same, base 8.9e-7 | E max 8.9e-8 / 8.9e-7 (fJ) |")
+  p("| sim | thesis v (um/s) | v at base 8.9e-8 | v at base 8.9e-7 | x amplitude node 1 / node 100, base 8.9e-8 (um) | same, base 8.9e-7 | E max 8.9e-8 / 8.9e-7 (" .. U.energy .. ") |")
   p("|---|---|---|---|---|---|---|")
   local function amp(r)
     if not r then return "-" end
@@ -474,15 +493,15 @@ end
 local function tether_prose(d, p)
   local want = d.want
   for _, c in ipairs(d.cases) do
-    p(string.format("Case 3, reading (%s) (%s): E(0) = %s fJ, E(%g s) = %s, E(%g s) = %s " ..
-      "(change over that last 0.5 ms: %+.1f%%); at t = %g s: %s fJ.", c.reading, c.note,
-      fmt(c.e0), c.t1, fmt(c.e1), want.t, fmt(c.e2), 100 * c.change, c.t, fmt(c.e_end)))
+    p(string.format("Case 3, reading (%s) (%s): E(0) = %s %s, E(%g s) = %s, E(%g s) = %s " ..
+      "(change over that last 0.5 ms: %+.1f%%); at t = %g s: %s.", c.reading, c.note,
+      fmt(c.e0), U.energy, c.t1, fmt(c.e1), want.t, fmt(c.e2), 100 * c.change, c.t, fmt(c.e_end)))
   end
   p(string.format(" The thesis: Case 3 'levels off at approximately %s fJ in %s s'. A tether S = %g at mu = %s is " ..
     "unstable for forward Euler (dt S/(4 pi mu eps) = %.2g > 2), so it is not a candidate.",
     as_printed(want.energy), as_printed(want.t), d.S, as_printed(d.mu), d.stability))
   if d.best then
-    p(string.format(" Closer to a levelled-off energy near %s fJ at %s s (log distance plus 10 x the late " ..
+    p(string.format(" Closer to a levelled-off energy near %s at %s s (log distance plus 10 x the late " ..
       "relative change): reading (%s).", as_printed(want.energy), as_printed(want.t), d.best))
   end
 end
@@ -512,11 +531,11 @@ local function a3_prose(d, p)
     local list = {}
     for i, v in ipairs(d.found) do list[i] = string.format("%.4g e-3", v * 1e3) end
     p("A count of " .. printed .. " is reached at a3 = " .. table.concat(list, " or ") ..
-      " pN um^2 (bisection over our runs). ")
+      " " .. U.bending_modulus .. " (bisection over our runs). ")
   else
     p("No a3 in those ranges gives " .. printed .. ". ")
   end
-  p(string.format("Over %d steps at a3 = %ge-3 the energy crosses 1e-2 fJ %d time(s), first after %s completed steps, " ..
+  p(string.format("Over %d steps at a3 = %ge-3 the energy crosses the level 1e-2 %d time(s), first after %s completed steps, " ..
     "so %s. With every other entry matching completed + 1, the printed %s is not a counting convention: it " ..
     "belongs to another parameter set or is a transcription error.", d.window, d.a3, d.crossings, fmt(d.first),
     d.crossings == 1 and "no later recrossing could give a larger count" or "the energy recrosses the level", printed))
@@ -607,11 +626,11 @@ function report.run(opts)
   end
   local a3 = {}
   do
-    local ok, found, ends = pcall(a3_for, root, published.steps(published.table_4_4, ODD_A3))
+    local ok, found, ends = pcall(a3_for, published.steps(published.table_4_4, ODD_A3))
     if ok then a3.found, a3.ends = found, ends else a3.error = found end
   end
   local series_ok, series = pcall(relax_series, figdir)
-  local figs = figures(figdir, rundir)
+  local figs = figures(figdir, rundir, R)
   local cost = step_cost(R)
   local figlink = link_path(out, figdir)
 
@@ -627,6 +646,11 @@ function report.run(opts)
     "this run; thesis values are those of ../shared/spec/thesis-simulations.md (lua/rodlab/published.lua). Mode: " ..
     mode .. (mode == "quick" and " (short runs: speeds and energies from shorter windows than the full report)" or "")
     .. ".")
+  p("")
+  p(string.format("Units: the thesis' (decagram, um, s; rodlab.units.thesis): energies in %s = 10 fJ, which " ..
+    "the thesis labels \"fJ\" (its numbers are in this unit and are compared as printed), viscosity in %s " ..
+    "(water 8.9e-8), a in %s, b in %s, tether stiffness in %s.", U.energy, U.viscosity, U.bending_modulus,
+    U.force, U.stiffness))
   p("")
   p("Conventions: step counts are completed steps + 1 (the thesis printed the index of the step whose " ..
     "pre-update energy passed the test). Speeds are node-1 displacement over the stated window of whole periods " ..
@@ -681,7 +705,7 @@ function report.run(opts)
   p("")
   if series_ok then
     local S = thesis.section_4_1
-    p(string.format("Fig. 4.2 / 4.3 from a relaxation to E <= 1e-4 fJ (%d steps, t = %.4g s; helix radius %.4f um, " ..
+    p(string.format("Fig. 4.2 / 4.3 from a relaxation to E <= 1e-4 (%d steps, t = %.4g s; helix radius %.4f um, " ..
       "axial distance per turn %.4f um; target %.4f, %.4f):", series.steps, series.t, series.fit.radius,
       series.fit.rise, helix.to_rh(math.sqrt(S.k1 ^ 2 + S.k2 ^ 2), S.k3)))
     p("")
