@@ -44,16 +44,18 @@ for _, e in ipairs(ends) do
     result.runs[#result.runs + 1] = r
     if not ok then
       r.error = tostring(err)
-      result.rows[#result.rows + 1] = thesis.row(r.label, "self-contact with contact forces", nil, nil, "",
-        "none", "stopped: " .. r.error)
+      result.rows[#result.rows + 1] = thesis.row { label = r.label, quantity = "self-contact with contact forces",
+                                                   compare = "none", note = "stopped: " .. r.error }
       print(r.label .. ": " .. r.error)
     else
       local kept = closest > P.distance / 2
       r.kept = kept
-      result.rows[#result.rows + 1] = thesis.row(r.label, string.format("min distance over the run, nodes >= 2 apart (contact d = %g)", P.distance),
-        nil, kept and "no crossing" or "closer than d/2", "", "none",
-        string.format("min distance %.3g um (nodes %d, %d) > d/2 = %g: %s; E end %.3g, contact energy %.3g",
-          closest, ci, cj, P.distance / 2, kept and "yes" or "no", r.energy.total, r.contact_energy))
+      result.rows[#result.rows + 1] = thesis.row {
+        label = r.label, quantity = string.format("min distance over the run, nodes >= 2 apart (contact d = %g)", P.distance),
+        ours = kept and "no crossing" or "closer than d/2", compare = "none",
+        note = string.format("min distance %.3g um (nodes %d, %d) > d/2 = %g: %s; E end %.3g, contact energy %.3g %s",
+          closest, ci, cj, P.distance / 2, kept and "yes" or "no", r.energy.total, r.contact_energy,
+          thesis.units.energy) }
       print(string.format("%s: min distance %.3g um (nodes %d, %d), %s d/2; %.1f s", r.label, closest, ci, cj,
         kept and "above" or "BELOW", r.wall))
     end
