@@ -41,6 +41,7 @@ local function jobs(mode)
     { "wave_free", { sims = "8", t_end = quick and 0.004 or 0.01, rh_by = "4.13", tag = "_rp" },
       key = "wave_rp" },
     { "tether_straight", { cases = quick and "3" or "1,2,3", t_end = quick and 0.002 or 0.01 }, key = "tether150" },
+    { "tether_straight", { cases = "3", readings = "a8", t_end = 0.002 }, key = "tether150_a8" },
     { "tether_straight", { n = 250, cases = "1,2,3", t_end = 0.01 }, key = "tether250", skip = quick,
       steps = 6 * 1e5, n = 250 },
     { "tether_helix", { t_end = 0.01 }, skip = quick, steps = 6 * 1e5, n = 150 },
@@ -58,7 +59,8 @@ local function jobs(mode)
 end
 
 -- The order of the report's sections, by job key (other jobs follow).
-local SECTIONS = { "table_4_3", "table_4_4", "table_4_5", "table_4_6", "tether150", "tether250", "tether_helix",
+local SECTIONS = { "table_4_3", "table_4_4", "table_4_5", "table_4_6", "tether150", "tether150_a8", "tether250",
+                   "tether_helix",
                    "curvature_only", "curvature_contact", "wave_mu8", "wave_mu7", "wave_rest", "wave_rp", "sim9", "wave_viscous",
                    "wave_teth", "wave_teth15", "sim14" }
 
@@ -371,8 +373,9 @@ local function tether_reading(R)
   local d = { want = want, S = S, mu = mu, cases = {},
               stability = thesis.standard.dt * S / (4 * math.pi * mu * thesis.standard.eps) }
   local best = math.huge
-  for _, rd in ipairs { "a", "b" } do
-    local r = find(R.tether150.runs, function(x) return x.case == 3 and x.reading == rd end)
+  for _, rd in ipairs { "a", "b", "a8" } do
+    local runs = rd == "a8" and runs_of(R, "tether150_a8") or R.tether150.runs
+    local r = runs and find(runs, function(x) return x.case == 3 and x.reading == rd end)
     if r and r.data and not r.error then
       local c = { reading = rd, note = thesis.readings[rd].note, e0 = r.data.total[1], t = r.t,
                   e_end = r.energy.total, t1 = want.t - 5e-4,
@@ -381,8 +384,10 @@ local function tether_reading(R)
       d.cases[#d.cases + 1] = c
       local dist = logdist(c.e2, want.energy) + math.abs(c.change) * 10
       if dist < best then d.best, best = rd, dist end
+      d[rd] = c
     end
   end
+  if d.a8 and d.b then d.a8_b = (d.a8.e2 - d.b.e2) / d.b.e2 end
   return d
 end
 
@@ -498,8 +503,13 @@ local function tether_prose(d, p)
       fmt(c.e0), U.energy, c.t1, fmt(c.e1), want.t, fmt(c.e2), 100 * c.change, c.t, fmt(c.e_end)))
   end
   p(string.format(" The thesis: Case 3 'levels off at approximately %s fJ in %s s'. A tether S = %g at mu = %s is " ..
-    "unstable for forward Euler (dt S/(4 pi mu eps) = %.2g > 2), so it is not a candidate.",
+    "unstable for forward Euler (dt S/(4 pi mu eps) = %.2g > 2): reading (a8) runs it with the stiff integrator.",
     as_printed(want.energy), as_printed(want.t), d.S, as_printed(d.mu), d.stability))
+  if d.a8_b then
+    p(string.format(" At t = %g s the energies of readings (a8) and (b) differ by %+.2g%%: a point force S = %g " ..
+      "and a force density S ds = %g hold node 1 alike at this viscosity.", want.t, 100 * d.a8_b, d.S,
+      thesis.readings.b.S))
+  end
   if d.best then
     p(string.format(" Closer to a levelled-off energy near %s at %s s (log distance plus 10 x the late " ..
       "relative change): reading (%s).", as_printed(want.energy), as_printed(want.t), d.best))

@@ -25,10 +25,14 @@ thesis.standard = {
 -- (thesis units, 10 fJ), within max_steps.
 thesis.section_4_1 = { k1 = 1, k2 = 0, k3 = math.pi / 2, stop = 1e-2, max_steps = 200000 }
 
--- The two stable readings of the tethered runs (reading 2).
+-- The readings of the tethered runs (reading 2): the two that forward Euler
+-- can run, and a8, the printed S = 50 at the viscosity of reading 1, which
+-- only the stiff integrator can (dt S/(4 pi mu eps) = 9 > 2).
 thesis.readings = {
   a = { mu = 8.9e-7, S = 50, note = "mu = 8.9e-7 as Table 4.7 prints, point force S = 50" },
   b = { mu = 8.9e-8, S = 5, note = "mu = 8.9e-8, tether in the force density: S ds = 5" },
+  a8 = { mu = 8.9e-8, S = 50, method = "bdf", rtol = 1e-5,
+         note = "mu = 8.9e-8, point force S = 50, method = \"bdf\" at rtol = 1e-5: unstable for forward Euler" },
 }
 
 -- The labels of the thesis' units (rodlab.units.thesis.label: energy

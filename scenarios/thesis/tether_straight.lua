@@ -12,8 +12,10 @@
 -- outside the last trim = 5 nodes (the free end's boundary layer). Reading 2 of thesis-simulations.md: both stable
 -- readings are run (readings=a,b): (a) mu = 8.9e-7 dag um^-1 s^-1, S = 50
 -- dag s^-2 as printed; (b) mu = 8.9e-8, S ds = 5 dag s^-2 (tether in the force density).
--- S = 50 at mu = 8.9e-8 is unstable for forward Euler (see model.md).
+-- S = 50 at mu = 8.9e-8 is unstable for forward Euler (see model.md): reading
+-- a8 runs it with method = "bdf" (rtol = 1e-5), whatever method= says.
 --   rodlab run scenarios/thesis/tether_straight.lua cases=3 readings=b t_end=0.002
+--   rodlab run scenarios/thesis/tether_straight.lua cases=3 readings=a8 t_end=0.002
 local thesis = require("rodlab.thesis")
 local helix = require("rodlab.helix")
 local analysis = require("rodlab.analysis")
@@ -42,7 +44,8 @@ for _, c in ipairs(cases) do
   end
   for _, rd in ipairs(readings) do
     local R = thesis.readings[rd]
-    local Q = thesis.with(P, { k1 = kappa, k2 = 0, k3 = tau, mu = R.mu, S = R.S })
+    local Q = thesis.with(P, { k1 = kappa, k2 = 0, k3 = tau, mu = R.mu, S = R.S, method = R.method or P.method,
+                               rtol = R.rtol or P.rtol })
     local name = string.format("tether_straight_n%d_case%d_%s", P.n, c, rd)
     local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
     r.label, r.case, r.reading, r.name = "Case " .. c .. " (" .. rd .. ")", c, rd, name

@@ -86,6 +86,13 @@ for _, i in ipairs(sims) do
       r.v = vt
       note = "run shorter than skip + one period: displacement/t_end only"
     end
+    -- with eps above half the radius of the helix the wave drives, the speed
+    -- is a property of eps (docs/PHYSICS.md, "Swimming speed and eps")
+    local radius = helix.to_rh(kappa, tau)
+    if Q.eps > 0.5 * radius then
+      note = note .. string.format("; depends on eps more than on the wave: eps/r = %.2g (r = %.3g um, the helix " ..
+        "radius), see docs/PHYSICS.md \"Swimming speed and eps\"", Q.eps / radius, radius)
+    end
     row { label = label, quantity = "swimming speed of node 1, um/s", thesis = pub.v, where = pub.where, ours = r.v,
           compare = "rel:0.1", note = note,
           why = alt or "the thesis prints no measurement window (reading 4) and the viscosity reading matters (Reading 1); see the notes" }
