@@ -185,6 +185,23 @@ static void test_run_loop(void) {
   rl_sim_free(s2);
   rl_rod_free(r2);
 
+  /* a step that passes several multiples of every_t and ends on one (t_end;
+     powers of two: exact multiples): each multiple recorded once, at its
+     time, the one at the end with the end state */
+  rl_run_opts_init(&o);
+  o.every_t = ldexp(1, -22); /* 2.4e-7 s, shorter than the solver's steps here */
+  CHECK(run_to(sim, 100 * o.every_t) == RL_OK, "%s", last_err.msg);
+  memset(&l, 0, sizeof l);
+  o.t_end = 104 * o.every_t;
+  o.sink = &sink;
+  CHECK(rl_run(sim, &o, &r, &last_err) == RL_OK, "%s", last_err.msg);
+  CHECK(r.steps < 4 && l.nrec == 5, "fewer steps than multiples, 5 records: %ld, %d", r.steps,
+        l.nrec);
+  for (int k = 0; k < l.nrec && k < 64; k++)
+    CHECK(l.t[k] == (100 + k) * o.every_t, "record %d at %.17g", k, l.t[k]);
+  CHECK(l.nrec > 1 && max_diff(l.xlast[l.nrec - 1], rl_rod_positions(rod) + 297, 3) == 0,
+        "the last record is the end state");
+
   /* every N steps */
   memset(&l, 0, sizeof l);
   rl_run_opts_init(&o);

@@ -141,14 +141,15 @@ static int record(rl_sim *sim, const rl_sink *sink, written *w, rl_err *err) {
 }
 
 /* bdf with every_t: the records at the multiples k every_t that the last
-   step passed, each the state interpolated there; then the state the step
-   ended on again. */
+   step passed, each the state interpolated there (a multiple the step ended
+   on: its end state, shown again if an earlier multiple was); then the state
+   the step ended on again. */
 static int records_in_step(rl_sim *sim, const rl_run_opts *o, long *k, written *w,
                            rl_err *err) {
   const double t_end = rl_sim_time(sim);
   int rc = RL_OK;
   for (double tk; rc == RL_OK && (tk = (double)*k * o->every_t) <= t_end; ++*k) {
-    if (tk < t_end) rc = rl_sim_show(sim, tk, err);
+    if (tk < t_end || rl_sim_time(sim) != t_end) rc = rl_sim_show(sim, tk, err);
     if (rc == RL_OK) rc = record(sim, o->sink, w, err);
   }
   if (rl_sim_time(sim) != t_end) {
