@@ -2,7 +2,9 @@
 --  1. rate-driven: the critical rate by bisection on the steady tip distance
 --     (whirling: the tip ends more than threshold * L from the axis, or is
 --     still moving away from it over the last 30% of the run; twirling: it
---     comes back to the axis), each run from the same slightly bowed start;
+--     comes back to the axis), each run from the same slightly bowed start,
+--     and, if the last bracket is a decaying and a growing bow, the rate at
+--     which the tip's exponential growth rate is zero (interpolated);
 --  2. torque-driven: a sweep up through the critical torque and back down,
 --     each run starting from the one before (continuation), to see whether
 --     the transition has hysteresis: a torque where the way up ends in a
@@ -24,24 +26,29 @@
 --   part = "all" | "rate" | "torque" (torque alone takes T* from the
 --   theory's rate), outdir = "runs/whirling".
 -- About 30 minutes on this 2-core machine under forward Euler (n = 51,
--- 2.7e7 steps in all, 25-70 us a step while the machine is shared).
+-- 2.7e7 steps in all, 25-70 us a step while the machine is shared); about
+-- a minute with method=bdf (docs/whirling.md).
 --   rodlab run scenarios/whirling_sweep.lua bisect=3 part=rate
+--   rodlab run scenarios/whirling_sweep.lua method=bdf length=9.9 t_end=1 t_torque=2 t_top=3
 local whirling = require("rodlab.whirling")
 local plot = require("rodlab.plot")
 
 local P = {}
 for k, v in pairs { n = 51, length = 0, ds = 0.1, a = 3.5e-3, c = 3.5e-3, b = 0.8, mu = 8.9e-8, eps = 0.5,
-                    dt = 1e-7, bow = 0.01, sample = 5000, lo = 0.5, hi = 1.5, bisect = 5,
+                    bow = 0.01, lo = 0.5, hi = 1.5, bisect = 5,
                     t_end = 0.08, threshold = 0.05, torques = "0.8,0.9,0.95,1.0,1.05,1.1,1.2",
                     t_torque = 0.15, t_top = 0.3, tstar = 0, part = "all", outdir = "runs/whirling" } do
   P[k] = rodlab.arg(k, v)
 end
+for k, v in pairs(whirling.STEPPING) do P[k] = rodlab.arg(k, v) end
+local stepping = whirling.stepping(P, rodlab.args())
 if P.length > 0 then P.n = math.floor(P.length / P.ds + 0.5) + 1 end -- length wins over n
 local L = (P.n - 1) * P.ds
 local zr = whirling.zeta_r(P.mu, P.eps)
 local wc = whirling.critical_rate(P.a, zr, L)
 local Tc = whirling.critical_torque(P.a, L)
 rodlab.mkdir(P.outdir)
+local clock0 = rodlab.clock()
 local lines = {}
 local function say(fmt, ...)
   local s = string.format(fmt, ...)
@@ -50,29 +57,39 @@ local function say(fmt, ...)
 end
 
 local function base(name)
-  return { n = P.n, ds = P.ds, a1 = P.a, a2 = P.a, a3 = P.c, b1 = P.b, b2 = P.b, b3 = P.b,
-           bow = P.bow, mu = P.mu, eps = P.eps, dt = P.dt, sample = P.sample,
-           output = P.outdir .. "/" .. name .. ".h5", every = 10 * P.sample }
+  local Q = { n = P.n, ds = P.ds, a1 = P.a, a2 = P.a, a3 = P.c, b1 = P.b, b2 = P.b, b3 = P.b,
+              bow = P.bow, mu = P.mu, eps = P.eps, output = P.outdir .. "/" .. name .. ".h5" }
+  for k, v in pairs(stepping) do Q[k] = v end
+  -- Euler: a record every 10 samples (bdf records every sample)
+  if Q.sample then Q.every = 10 * Q.sample elseif Q.dt then Q.every_t = 10 * Q.sample_t end
+  return Q
 end
 
 local function whirls(R) return whirling.whirls(R, L, P.threshold) end
 
 local function row(what, x, R)
   local S = R.steady
-  say("| %s | %.5g | %.4g | %.3g | %+.2g | %s | %s | %.5g | %.5g | %.5g | %.1f |", what, x, S.tip, S.tip / L,
-    S.growth, whirling.state(R, L, P.threshold), S.precession and string.format("%.4g", S.precession) or "-",
-    S.torque, S.rate, S.power, R.wall)
+  say("| %s | %.5g | %.4g | %.3g | %+.2g | %s | %s | %s | %.5g | %.5g | %.5g | %d | %d | %.1f |", what, x, S.tip,
+    S.tip / L, S.growth, S.growth_rate and string.format("%+.3g", S.growth_rate) or "-",
+    whirling.state(R, L, P.threshold),
+    S.precession and string.format("%.4g", S.precession) or "-", S.torque, S.rate, S.power, R.steps,
+    R.stats.flow_evaluations, R.wall)
 end
 
 local function header(x)
-  say("| run | %s | tip (um) | tip/L | tip growth | state | precession (rad/s) | motor torque | rate (rad/s) | power | wall (s) |", x)
-  say("|---|---|---|---|---|---|---|---|---|---|---|")
+  say("| run | %s | tip (um) | tip/L | tip growth | growth rate (1/s) | state | precession (rad/s) | motor torque | rate (rad/s) | power | steps | flow evaluations | wall (s) |", x)
+  say("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 end
 
 say("# Whirling sweep")
 say("")
-say("Rod L = %g um (n = %d, ds = %g), A = %g, C = %g, b = %g, mu = %g, eps = %g, dt = %g, bow = %g um.",
-  L, P.n, P.ds, P.a, P.c, P.b, P.mu, P.eps, P.dt, P.bow)
+say("Rod L = %g um (n = %d, ds = %g), A = %g, C = %g, b = %g, mu = %g, eps = %g, bow = %g um.",
+  L, P.n, P.ds, P.a, P.c, P.b, P.mu, P.eps, P.bow)
+say("Stepping: %s.", P.method == "bdf"
+  and string.format("bdf, rtol = %g, atol = %g, max_order = %d%s, a sample every %g s", P.rtol, P.atol,
+    P.max_order, P.dt_max > 0 and string.format(", dt_max = %g s", P.dt_max) or "", P.sample_t)
+  or string.format("forward Euler, dt = %g s, a sample every %s", P.dt,
+    stepping.sample_t and string.format("%g s", P.sample_t) or string.format("%d steps", P.sample)))
 say("zeta_r = 2 pi mu eps^2 = %.5g; theory (WPG 2000): omega_c = 8.9 A/(zeta_r L^2) = %.6g rad/s, torque 8.9 A/L = %.5g.",
   zr, wc, Tc)
 say("")
@@ -113,6 +130,14 @@ if P.part == "all" or P.part == "rate" then
     Tstar = Rlo.steady.torque / Rlo.steady.rate * 0.5 * (lo + hi) * wc
     say("")
     say("Critical rate: %.6g .. %.6g rad/s = (%.4f .. %.4f) omega_c of the theory.", lo * wc, hi * wc, lo, hi)
+    -- while the bow is small its growth rate is linear in the rate through the transition
+    local sl, sh = Rlo.steady.growth_rate, Rhi.steady.growth_rate
+    if sl and sh and sl < 0 and sh > 0 and whirling.state(Rhi, L, P.threshold) == "growing" then
+      local f0 = lo + (hi - lo) * (-sl) / (sh - sl)
+      result.critical.zero = f0 * wc
+      say("The tip's growth rate (%.3g 1/s at %.4f, %+.3g 1/s at %.4f omega_c) is zero at %.4f omega_c = %.6g rad/s (linear interpolation).",
+        sl, lo, sh, hi, f0, f0 * wc)
+    end
     say("Twirling torque there (T*, from the last twirling run's torque/rate): %.5g = %.4f x 8.9 A/L.",
       Tstar, Tstar / Tc)
     local pts = {}
@@ -190,6 +215,8 @@ if P.part == "all" or P.part == "torque" then
   say("Figure: whirling_tip_torque.png.")
 end
 
+say("")
+say("Wall time: %.0f s in all.", rodlab.clock() - clock0)
 local f = assert(io.open(P.outdir .. "/whirling_sweep.md", "w"))
 f:write(table.concat(lines, "\n"), "\n")
 f:close()

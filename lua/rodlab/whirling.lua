@@ -43,11 +43,76 @@ function whirling.bowed_rod(n, ds, bow)
   return rodlab.rod { ds = ds, points = points, frames = frames }
 end
 
--- The rod of a whirling run: P = { n, ds, a1, a2, a3, b1, b2, b3, bow,
--- rate | torque (a number or a function of t), start (positions and frames
--- to start from instead of the bowed rod) }. Node 1 is clamped at the
--- origin with its frame; the motor turns it about z.
-function whirling.rod(P)
+-- The keys of a whirling run's table P and the type of each value.
+local KEYS = {
+  n = "integer", ds = "number", a1 = "number", a2 = "number", a3 = "number", b1 = "number",
+  b2 = "number", b3 = "number", bow = "number", rate = "number or function",
+  torque = "number or function", start = "table", mu = "number", eps = "number",
+  t_end = "number", window = "number", output = "string", method = "string",
+  dt = "number", sample = "integer", every = "integer", sample_t = "number", every_t = "number",
+  rtol = "number", atol = "number", dt_max = "number", max_order = "integer",
+}
+local EULER_ONLY = {
+  { "dt", "is Euler's step; method \"bdf\" steps by its error control (rtol, atol, dt_max, max_order)" },
+  { "sample", "counts Euler steps; method \"bdf\" samples every sample_t seconds" },
+  { "every", "counts Euler steps; method \"bdf\" records its samples, every sample_t seconds" },
+  { "every_t", "sets Euler's records; method \"bdf\" records its samples, every sample_t seconds" },
+}
+local BDF_ONLY = { "rtol", "atol", "dt_max", "max_order" }
+
+local function describe(v)
+  return type(v) == "string" and "'" .. v .. "'" or tostring(v)
+end
+
+local function is_type(v, want)
+  local t = type(v)
+  if want == "integer" then return t == "number" and math.tointeger(v) ~= nil end
+  if want == "number or function" then return t == "number" or t == "function" end
+  return t == want
+end
+
+-- Refuses (at the line that called fn) a P with an unknown key, a value
+-- of the wrong type, an option of the other method or a missing key.
+local function check(P, fn, run)
+  local function fail(fmt, ...) error(fn .. ": " .. string.format(fmt, ...), 4) end
+  if type(P) ~= "table" then fail("needs a table of parameters, got %s", describe(P)) end
+  for k, v in pairs(P) do
+    local want = KEYS[k]
+    if not want then fail("unknown key '%s' (= %s)", tostring(k), describe(v)) end
+    if not is_type(v, want) then
+      fail("'%s' must be %s %s, got %s %s", k, want == "integer" and "an" or "a", want, type(v), describe(v))
+    end
+  end
+  local method = P.method or "euler"
+  if method ~= "euler" and method ~= "bdf" then
+    fail("'method' must be \"euler\" or \"bdf\", got %s", describe(P.method))
+  end
+  if method == "bdf" then
+    for _, e in ipairs(EULER_ONLY) do
+      local k, what = e[1], e[2]
+      if P[k] ~= nil then
+        fail("'%s' = %s %s", k, describe(P[k]), what)
+      end
+    end
+  else
+    for _, k in ipairs(BDF_ONLY) do
+      if P[k] ~= nil then fail("'%s' = %s is an option of method = \"bdf\"", k, describe(P[k])) end
+    end
+  end
+  if (P.rate == nil) == (P.torque == nil) then fail("give 'rate' or 'torque', one of them") end
+  local need = P.start and { "ds" } or { "n", "ds", "bow" }
+  if run then
+    for _, k in ipairs { "mu", "eps", "t_end" } do need[#need + 1] = k end
+    if method == "euler" then need[#need + 1] = "dt" end
+    if method == "bdf" or P.sample == nil then need[#need + 1] = "sample_t" end
+  end
+  for _, k in ipairs(need) do
+    if P[k] == nil then fail("'%s' is required", k) end
+  end
+  if run and method == "euler" and P.sample and P.sample_t then fail("give 'sample' or 'sample_t', not both") end
+end
+
+local function build_rod(P)
   local rod
   if P.start then
     rod = rodlab.rod { ds = P.ds, points = P.start.positions, frames = P.start.frames }
@@ -64,8 +129,32 @@ function whirling.rod(P)
   return rod
 end
 
+-- The rod of a whirling run: P = { n, ds, a1, a2, a3, b1, b2, b3, bow,
+-- rate | torque (a number or a function of t), start (positions and frames
+-- to start from instead of the bowed rod) }; the keys of whirling.run are
+-- accepted (and checked) too. Node 1 is clamped at the origin with its
+-- frame; the motor turns it about z.
+function whirling.rod(P)
+  check(P, "whirling.rod", false)
+  return build_rod(P)
+end
+
 -- The distance of a point from the motor axis (z through the origin).
 function whirling.axis_distance(x) return math.sqrt(x[1] * x[1] + x[2] * x[2]) end
+
+-- The least-squares slope of y against t (nil for fewer than 2 points).
+local function slope(t, y)
+  local n = #t
+  if n < 2 then return nil end
+  local st, sy, stt, sty = 0, 0, 0, 0
+  for i = 1, n do st, sy = st + t[i], sy + y[i] end
+  local mt, my = st / n, sy / n
+  for i = 1, n do
+    stt = stt + (t[i] - mt) ^ 2
+    sty = sty + (t[i] - mt) * (y[i] - my)
+  end
+  return sty / stt
+end
 
 -- The precession rate (rad/s) of a series of tip positions X at times t:
 -- the slope of the tip's unwrapped azimuth about the axis, least squares.
@@ -82,16 +171,7 @@ function whirling.precession(t, X)
     prev = a
     phi[i] = a + 2 * math.pi * turns
   end
-  local n = #t
-  if n < 2 then return nil end
-  local st, sp, stt, stp = 0, 0, 0, 0
-  for i = 1, n do st, sp = st + t[i], sp + phi[i] end
-  local mt, mp = st / n, sp / n
-  for i = 1, n do
-    stt = stt + (t[i] - mt) ^ 2
-    stp = stp + (t[i] - mt) * (phi[i] - mp)
-  end
-  return stp / stt
+  return slope(t, phi)
 end
 
 -- The twist density along the rod (1/um): s and kappa_3 of each segment.
@@ -124,17 +204,39 @@ local function mean(v, from)
   return sum / n
 end
 
--- One run: P as for whirling.rod plus mu, eps, dt, t_end (s), sample (steps
--- between samples), window (the last fraction of the samples that the
--- steady values average over), output (an .h5 path or ""), every.
+-- One run: P as for whirling.rod plus mu, eps, t_end (s), window (the last
+-- fraction of the samples that the steady values average over), output (an
+-- .h5 path or ""), and the stepping: method = "euler" (the default) with dt,
+-- sample (steps between samples) or sample_t (s, a multiple of dt) and every
+-- (steps between records) or every_t (s); or method = "bdf" with rtol, atol,
+-- dt_max, max_order (rodlab.sim's) and sample_t: its samples are the states
+-- interpolated at the multiples of sample_t, which the run records (to
+-- output, or to a temporary file) and reads back.
 -- Returns { t, tip = {distances}, X = {tip positions}, torque, rate, power
 -- (series), steady = { tip (the window's second half), growth (its relative
 -- change from the first half: > 0 while the tip still moves away from the
--- axis), precession, torque, rate, power, dissipation }, final =
--- { positions, frames }, twist = { s, k3 }, steps, wall } and the sim and rod.
+-- axis), growth_rate (1/s: the slope of ln tip over the window, the
+-- exponential rate of a small bow; nil if the tip is on the axis),
+-- precession, torque, rate, power, dissipation }, final =
+-- { positions, frames }, twist = { s, k3 }, steps, stats (sim:stats()),
+-- wall } and the sim and rod.
 function whirling.run(P)
-  local rod = whirling.rod(P)
-  local sim = rodlab.sim { rods = { rod }, mu = P.mu, eps = P.eps, dt = P.dt }
+  check(P, "whirling.run", true)
+  local bdf = P.method == "bdf"
+  local every_sample = P.sample
+  if not bdf and not every_sample then
+    every_sample = math.floor(P.sample_t / P.dt + 0.5)
+    if every_sample < 1 or math.abs(every_sample * P.dt - P.sample_t) > 1e-9 * P.sample_t then
+      error(string.format("whirling.run: 'sample_t' = %s is not a multiple of dt = %s", describe(P.sample_t),
+        describe(P.dt)), 2)
+    end
+  end
+  local rod = build_rod(P)
+  local so = { rods = { rod }, mu = P.mu, eps = P.eps, dt = P.dt }
+  if bdf then
+    so.method, so.rtol, so.atol, so.dt_max, so.max_order = "bdf", P.rtol, P.atol, P.dt_max, P.max_order
+  end
+  local sim = rodlab.sim(so)
   local R = { t = {}, tip = {}, X = {}, torque = {}, rate = {}, power = {} }
   local function sample(s)
     local x = rod:positions()[rod.n]
@@ -144,25 +246,57 @@ function whirling.run(P)
     R.torque[i], R.rate[i], R.power[i] = re.motor_torque, re.rate, re.power
     return false
   end
-  local opts = { t_end = P.t_end, check_every = P.sample, stop = sample, progress = false }
-  if P.output and P.output ~= "" then
-    opts.output, opts.every, opts.overwrite = P.output, P.every or P.sample, true
+  local output = P.output and P.output ~= "" and P.output or nil
+  local opts = { t_end = P.t_end, progress = false }
+  if bdf then
+    -- the samples are the records, the states interpolated at the multiples of sample_t
+    output = output or os.tmpname() .. ".h5"
+    opts.output, opts.overwrite, opts.every_t = output, true, P.sample_t
+  else
+    opts.check_every, opts.stop = every_sample, sample
+    if output then
+      opts.output, opts.overwrite = output, true
+      if P.every_t then opts.every_t = P.every_t else opts.every = P.every or every_sample end
+    end
   end
   local t0 = rodlab.clock()
   local ok, err = pcall(sim.run, sim, opts)
-  R.wall, R.steps = rodlab.clock() - t0, sim.steps
+  R.wall, R.steps, R.stats = rodlab.clock() - t0, sim.steps, sim:stats()
   if not ok then R.error = tostring(err) end
+  if bdf then
+    local f = rodlab.open(output)
+    local t, x, tq, rate, pw = f:read("/time"), f:read("/rod1/positions"), f:read("/reactions/motor_torque"),
+      f:read("/reactions/rate"), f:read("/reactions/power")
+    f:close()
+    if output ~= P.output then
+      os.remove(output)
+      os.remove((output:gsub("%.h5$", ".xdmf")))
+    end
+    for r = 1, #t do
+      -- the run's last record is off the sample times when t_end is not a multiple of sample_t
+      local k = t[r] / P.sample_t
+      if math.abs(k - math.floor(k + 0.5)) < 1e-6 then
+        local i = #R.t + 1
+        R.t[i], R.X[i], R.tip[i] = t[r], x[r][rod.n], whirling.axis_distance(x[r][rod.n])
+        R.torque[i], R.rate[i], R.power[i] = tq[r][1], rate[r][1], pw[r][1]
+      end
+    end
+  end
   local n = #R.t
   local from = math.max(1, math.floor(n * (1 - (P.window or 0.3))) + 1)
   local half = math.max(from, (from + n) // 2)
   local tipA, tipB = mean(R.tip, from), mean(R.tip, half)
   local tw_s, tw_k = whirling.twist(rod)
   local wk = sim:work()
-  local ts, Xs = {}, {}
-  for i = from, n do ts[#ts + 1], Xs[#Xs + 1] = R.t[i], R.X[i] end
+  local ts, Xs, logtip = {}, {}, {}
+  for i = from, n do
+    ts[#ts + 1], Xs[#Xs + 1] = R.t[i], R.X[i]
+    logtip[#logtip + 1] = R.tip[i] > 0 and math.log(R.tip[i]) or nil
+  end
   R.steady = {
     tip = tipB,
     growth = tipA > 0 and (tipB - tipA) / tipA or 0,
+    growth_rate = #logtip == #ts and slope(ts, logtip) or nil,
     precession = whirling.precession(ts, Xs),
     torque = mean(R.torque, from), rate = mean(R.rate, from), power = mean(R.power, from),
     dissipation = wk.dissipation,
@@ -170,6 +304,32 @@ function whirling.run(P)
   R.twist = { s = tw_s, k3 = tw_k }
   R.final = { positions = rod:positions(), frames = rod:frames() }
   return R, sim, rod
+end
+
+-- The scenario parameters of the stepping, with their defaults: read them
+-- all with rodlab.arg, then whirling.stepping picks what whirling.run gets.
+whirling.STEPPING = { method = "euler", dt = 1e-7, sample = 5000, sample_t = 5e-4, rtol = 1e-6, atol = 0,
+                      dt_max = 0, max_order = 5 }
+
+-- The stepping keys of whirling.run from a scenario's parameters P: the
+-- method's own (Euler: dt and sample, or sample_t if given; bdf: sample_t,
+-- rtol, atol, max_order and dt_max if > 0) and any other given on the
+-- command line (given = rodlab.args()), which whirling.run then refuses
+-- with its key and value (rtol under Euler, dt under bdf).
+function whirling.stepping(P, given)
+  local use = { method = true }
+  if P.method == "bdf" then
+    for _, k in ipairs { "sample_t", "rtol", "atol", "max_order" } do use[k] = true end
+    use.dt_max = P.dt_max > 0
+  else
+    use.dt = true
+    if given.sample_t ~= nil then use.sample_t = true else use.sample = true end
+  end
+  local S = {}
+  for k in pairs(whirling.STEPPING) do
+    if use[k] or given[k] ~= nil then S[k] = P[k] end
+  end
+  return S
 end
 
 -- An x-y plot of several series { label =, points = { {x, y}, ... } } to

@@ -157,6 +157,89 @@ do
   print(string.format("twirl n = %d, W = %g: torque %.5g, zeta_r W L = %.5g", n, W, R.steady.torque, Tth))
 end
 
+-- whirling.run under bdf against forward Euler: a short motor-driven run of
+-- a bowed rod (the bow decays: W is far below omega_c = 5.6e4 rad/s at L = 2)
+do
+  local n, W, t_end = 21, 2000, 2e-3
+  local function go(stepping)
+    local Q = { n = n, ds = 0.1, a1 = 3.5e-3, a2 = 3.5e-3, a3 = 3.5e-3, b1 = 0.8, b2 = 0.8, b3 = 0.8,
+      bow = 0.01, rate = W, mu = P.mu, eps = P.eps, t_end = t_end }
+    for k, v in pairs(stepping) do Q[k] = v end
+    return whirling.run(Q)
+  end
+  local E = go { dt = P.dt, sample = 100 }
+  local B = go { method = "bdf", rtol = 1e-6, sample_t = 1e-5 }
+  local L, zr = (n - 1) * 0.1, whirling.zeta_r(P.mu, P.eps)
+  T.check(not E.error and not B.error and #B.t == 201 and #E.t == 201,
+    "201 samples each (t = 0 and every 1e-5 s): " .. #E.t .. ", " .. #B.t)
+  local lag, dtip = 0, 0
+  for i = 1, math.min(#E.t, #B.t) do
+    lag = math.max(lag, math.abs(B.t[i] - E.t[i]))
+    dtip = math.max(dtip, math.abs(B.tip[i] - E.tip[i]))
+  end
+  T.check(lag < 1e-15, "bdf's samples are at Euler's times: " .. lag)
+  T.check(dtip < 1e-4 * 0.01, "tip distance along the run as Euler's to 1e-4 of the bow: " .. dtip)
+  T.check(B.tip[#B.t] < 0.05 * 0.01 and whirling.state(B, L, 0.05) == "twirl"
+    and whirling.state(E, L, 0.05) == "twirl", "both twirl: the bow decays")
+  T.check(E.steady.growth_rate < 0, "the bow decays exponentially: " .. tostring(E.steady.growth_rate) .. " 1/s")
+  T.close(B.steady.growth_rate, E.steady.growth_rate, 1e-3, "at Euler's rate under bdf", true)
+  T.close(B.steady.torque, E.steady.torque, 1e-5, "steady motor torque bdf = Euler", true)
+  T.close(B.steady.torque, whirling.twirl_torque(zr, W, L), 0.5,
+    "and near zeta_r W L (M46; end effects of a fat short rod)", true)
+  T.close(B.steady.rate, W, 1e-12, "the motor turns at the set rate", true)
+  T.close(B.steady.power, B.steady.torque * W, 1e-9, "power = torque x rate", true)
+  local x1, d1 = B.final.positions[1], B.final.frames[1][1]
+  T.check(x1[1] == 0 and x1[2] == 0 and x1[3] == 0, "the clamped node stays at the origin under bdf")
+  T.close(d1[1], math.cos(W * t_end), 1e-5, "D1 of the clamp turned by W t (bdf's tolerance): x")
+  T.close(d1[2], math.sin(W * t_end), 1e-5, "D1 of the clamp turned by W t: y")
+  T.check(B.stats.flow_evaluations < E.stats.flow_evaluations / 5,
+    "bdf stepped it: " .. B.stats.flow_evaluations .. " flow evaluations, Euler " .. E.stats.flow_evaluations)
+  print(string.format("bdf vs Euler, n = %d, W = %g: torque %.8g / %.8g, tip %.4g / %.4g, flow evaluations %d / %d",
+    n, W, B.steady.torque, E.steady.torque, B.tip[#B.t], E.tip[#E.t], B.stats.flow_evaluations,
+    E.stats.flow_evaluations))
+end
+
+-- whirling.run and whirling.rod refuse what they do not take, naming the key and the value
+do
+  local base = { n = 5, ds = 0.1, bow = 0, rate = 10, mu = P.mu, eps = P.eps, t_end = 1e-6 }
+  local function with(extra)
+    local Q = {}
+    for k, v in pairs(base) do Q[k] = v end
+    for k, v in pairs(extra) do Q[k] = v end
+    return Q
+  end
+  local function refused(fn, Q, want, what)
+    local ok, err = pcall(function() local r = fn(Q) return r end) -- not a tail call: the error names this line
+    T.check(not ok and tostring(err):find(want, 1, true) and tostring(err):find("test_whirl.lua:", 1, true),
+      what .. ": " .. tostring(err))
+  end
+  local run = whirling.run
+  refused(run, with { dt = 1e-7, sample = 1, sampel = 5 }, "whirling.run: unknown key 'sampel' (= 5)", "unknown key")
+  refused(run, with { dt = 1e-7, sample = 1, rtol = 1e-6 }, "'rtol' = 1e-06 is an option of method = \"bdf\"",
+    "rtol under Euler")
+  refused(run, with { method = "bdf", sample_t = 1e-7, dt = 1e-7 }, "'dt' = 1e-07 is Euler's step", "dt under bdf")
+  refused(run, with { method = "bdf", sample_t = 1e-7, every = 10 }, "'every' = 10 counts Euler steps",
+    "every under bdf")
+  refused(run, with { method = "rk4", dt = 1e-7, sample = 1 }, "'method' must be \"euler\" or \"bdf\", got 'rk4'",
+    "an unknown method")
+  refused(run, with { method = "bdf", sample_t = 1e-7, rtol = "1e-6" }, "'rtol' must be a number, got string '1e-6'",
+    "rtol of the wrong type")
+  refused(run, with { method = "bdf", sample_t = 1e-7, max_order = 2.5 },
+    "'max_order' must be an integer, got number 2.5", "a fractional max_order")
+  refused(run, with { method = "bdf" }, "'sample_t' is required", "bdf without sample_t")
+  refused(run, with { dt = 1e-7, sample_t = 2.5e-7 }, "'sample_t' = 2.5e-07 is not a multiple of dt = 1e-07",
+    "Euler's sample_t off its steps")
+  refused(run, with { dt = 1e-7, sample = 1, torque = 1 }, "give 'rate' or 'torque', one of them", "rate and torque")
+  refused(whirling.rod, with { colour = "red" }, "whirling.rod: unknown key 'colour' (= 'red')", "whirling.rod")
+  local ok, err = pcall(run, with { method = "bdf", sample_t = 1e-7, max_order = 9 })
+  T.check(not ok and tostring(err):find("'max_order' must be in 1..5, got 9", 1, true),
+    "rodlab.sim's own checks stand: " .. tostring(err))
+  -- the same keys under Euler give the same run as sample_t in steps
+  local A = run(with { dt = 1e-7, sample = 5, t_end = 2e-6 })
+  local Bq = run(with { dt = 1e-7, sample_t = 5e-7, t_end = 2e-6 })
+  T.check(#A.t == 5 and #Bq.t == 5 and A.steady.torque == Bq.steady.torque, "sample_t = 5 dt is sample = 5")
+end
+
 -- contact keeps a tightly curled rod off itself (Fig. 4.12's kappa1 = 45)
 do
   local analysis = require("rodlab.analysis")
@@ -181,10 +264,26 @@ do
   local root = scenario.root()
   local R = scenario.run(root .. "/scenarios/whirling.lua", { length = 1, t_end = 2e-4, sample = 100, out = "" })
   T.check(R.steps == 2000 and R.steady.torque > 0, "scenarios/whirling.lua runs")
+  local Rb = scenario.run(root .. "/scenarios/whirling.lua", { length = 1, t_end = 2e-4, sample_t = 1e-5,
+    method = "bdf", rtol = 1e-5, max_order = 2, out = "" })
+  T.check(#Rb.t == 21 and Rb.stats.jacobians > 0 and Rb.steady.torque > 0,
+    "and with method=bdf: " .. #Rb.t .. " samples, " .. Rb.stats.jacobians .. " preconditioner setups")
+  local ok, err = pcall(scenario.run, root .. "/scenarios/whirling.lua", { length = 1, t_end = 2e-4, rtol = 1e-5,
+    out = "" })
+  T.check(not ok and tostring(err):find("'rtol' = 1e-05 is an option of method = \"bdf\"", 1, true),
+    "rtol without method=bdf is refused: " .. tostring(err))
+  ok, err = pcall(scenario.run, root .. "/scenarios/whirling.lua", { length = 1, t_end = 2e-4, method = "bdf",
+    dt = 1e-7, out = "" })
+  T.check(not ok and tostring(err):find("'dt' = 1e-07 is Euler's step", 1, true),
+    "dt with method=bdf is refused: " .. tostring(err))
   local dir = os.tmpname()
   os.remove(dir)
   local S = scenario.run(root .. "/scenarios/whirling_sweep.lua", { length = 1, t_end = 2e-4, t_torque = 2e-4,
     t_top = 2e-4, sample = 100, bisect = 1, torques = "0.9,1.1", outdir = dir })
+  local Sb = scenario.run(root .. "/scenarios/whirling_sweep.lua", { length = 1, t_end = 2e-4, t_torque = 2e-4,
+    t_top = 2e-4, method = "bdf", sample_t = 1e-5, bisect = 1, torques = "0.9,1.1", outdir = dir .. "/bdf" })
+  T.check(#Sb.rate_runs >= 2 and #Sb.torque_runs == 5 and Sb.rate_runs[1].stats.jacobians > 0,
+    "and with method=bdf")
   T.check(#S.rate_runs >= 2 and #S.torque_runs == 5, "scenarios/whirling_sweep.lua runs: "
     .. #S.rate_runs .. " rate runs, " .. #S.torque_runs .. " torque runs")
   local f = io.open(dir .. "/whirling_sweep.md")
