@@ -12,7 +12,8 @@
 --     way down starts from the top torque's state after a further t_top of
 --     settling, so that it starts on the whirl and not in a transient.
 -- Writes to outdir: one .h5 per run, tip distance vs rate and vs torque
--- (whirling_tip_rate.png, whirling_tip_torque.png), the 3D shapes of the
+-- (whirling_tip_rate.png, whirling_tip_torque.png), the bow's growth rate
+-- vs rate (whirling_growth_rate.png), the 3D shapes of the
 -- fastest twirling run and of the slowest run whose whirl has grown past
 -- the threshold (whirling_shape_below.png, _above.png) and a Markdown
 -- summary (whirling_sweep.md).
@@ -150,6 +151,16 @@ if P.part == "all" or P.part == "rate" then
         title = string.format("L = %g um, from a bow of %g um, t_end = %g s", L, P.bow, P.t_end),
         vlines = { { x = 0.5 * (lo + hi) * wc, label = "critical (bisection)" },
                    { x = wc, label = "8.9 A/(zeta_r L^2)" } } })
+    local sig = {}
+    for _, R in ipairs(sorted) do
+      if R.steady.growth_rate and R.steady.tip < P.threshold * L then sig[#sig + 1] = { R.factor, R.steady.growth_rate } end
+    end
+    local marks = { { x = 1, label = "8.9 A/(zeta_r L^2)" } }
+    if result.critical.zero then table.insert(marks, 1, { x = result.critical.zero / wc, label = "growth rate 0" }) end
+    whirling.plot(P.outdir .. "/whirling_growth_rate.png", { { label = "growth rate of the bow", points = sig } },
+      { xlabel = "motor rate / omega_c", ylabel = "growth rate of the tip distance (1/s)", vlines = marks,
+        title = string.format("L = %g um: d ln(tip)/dt over the last %g%% of t_end = %g s (runs below the threshold)",
+          L, 30, P.t_end) })
     local grown = nil
     for _, R in ipairs(sorted) do
       if not grown and R.steady.tip > P.threshold * L then grown = R end
@@ -158,7 +169,7 @@ if P.part == "all" or P.part == "rate" then
     plot.shape(Rlo.file, P.outdir .. "/whirling_shape_below.png")
     plot.shape(grown.file, P.outdir .. "/whirling_shape_above.png")
     say("")
-    say("Figures: whirling_tip_rate.png, whirling_shape_below.png (%.4f omega_c), whirling_shape_above.png (%.4f omega_c).",
+    say("Figures: whirling_tip_rate.png, whirling_growth_rate.png, whirling_shape_below.png (%.4f omega_c), whirling_shape_above.png (%.4f omega_c).",
       lo, grown.factor)
   end
   say("")

@@ -1,20 +1,21 @@
 -- bdf against forward Euler on scenarios/whirling.lua's rod (docs/whirling.md
--- "Stepping"): for each rate, one Euler run (dt = 1e-7 s) and one bdf run per
+-- "Forward Euler or bdf"): for each rate, one Euler run and one bdf run per
 -- setting, all from the same bowed start; prints each run's state, steady
--- tip distance, motor torque and precession, its solver steps, flow
--- evaluations and wall time, and the differences from Euler.
+-- tip distance and its growth rate, motor torque and precession, its solver
+-- steps, flow evaluations and wall time, and the differences from Euler.
 -- Parameters (name=value): n = 51 (L = 5 um), ds = 0.1, a = 3.5e-3, c = 3.5e-3,
 --   b = 0.8, mu = 8.9e-8, eps = 0.5, bow = 0.01, t_end = 0.08 s,
---   factors = "0.625,0.6875,0.75,1.0" (rates in units of omega_c),
---   settings = "1e-6/5,1e-5/5,1e-6/2" (rtol/max_order of each bdf run),
+--   factors = "0.625,0.6875,0.71875,0.75,1.0,1.5" (rates / omega_c),
+--   settings = "1e-4/5,1e-5/5,1e-6/5,1e-6/2" (rtol/max_order of each bdf run),
 --   sample_t = 5e-4 s, euler = true (false: bdf only), dt = 1e-7 s (Euler's),
---   threshold = 0.05.
---   rodlab run scenarios/studies/whirling_bdf.lua factors=1.0 settings=1e-6/5
+--   threshold = 0.05. About 2 minutes here, the Euler runs most of it.
+--   rodlab run scenarios/studies/whirling_bdf.lua factors=0.75,1.0 settings=1e-6/5
 local whirling = require("rodlab.whirling")
 
 local P = {}
 for k, v in pairs { n = 51, ds = 0.1, a = 3.5e-3, c = 3.5e-3, b = 0.8, mu = 8.9e-8, eps = 0.5, bow = 0.01,
-                    t_end = 0.08, factors = "0.625,0.6875,0.75,1.0", settings = "1e-6/5,1e-5/5,1e-6/2",
+                    t_end = 0.08, factors = "0.625,0.6875,0.71875,0.75,1.0,1.5",
+                    settings = "1e-4/5,1e-5/5,1e-6/5,1e-6/2",
                     sample_t = 5e-4, euler = true, dt = 1e-7, threshold = 0.05 } do
   P[k] = rodlab.arg(k, v)
 end
@@ -44,14 +45,15 @@ end
 
 print(string.format("L = %g um, omega_c = %.6g rad/s, t_end = %g s, samples every %g s", L, wc, P.t_end,
   P.sample_t))
-print("| rate / omega_c | method | state | tip (um) | growth | motor torque | precession (rad/s) | steps | flow evaluations | wall (s) | tip / Euler - 1 | torque / Euler - 1 |")
+print("| rate / omega_c | method | state | tip (um) | growth rate (1/s) | motor torque | precession (rad/s) | steps | flow evaluations | wall (s) | tip / Euler - 1 | torque / Euler - 1 |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 local function row(f, what, R, E)
   local S = R.steady
   local dtip = E and string.format("%+.2g", S.tip / E.steady.tip - 1) or ""
   local dtor = E and string.format("%+.2g", S.torque / E.steady.torque - 1) or ""
-  print(string.format("| %g | %s | %s | %.4g | %+.2g | %.5g | %s | %d | %d | %.1f | %s | %s |", f, what,
-    whirling.state(R, L, P.threshold), S.tip, S.growth, S.torque,
+  print(string.format("| %g | %s | %s | %.4g | %s | %.5g | %s | %d | %d | %.1f | %s | %s |", f, what,
+    whirling.state(R, L, P.threshold), S.tip, S.growth_rate and string.format("%+.4g", S.growth_rate) or "-",
+    S.torque,
     S.precession and S.tip > P.threshold * L and string.format("%.5g", S.precession) or "-", R.steps,
     R.stats.flow_evaluations, R.wall, dtip, dtor))
   io.stdout:flush()
