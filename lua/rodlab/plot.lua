@@ -264,9 +264,12 @@ plot.gnuplot = gnuplot
 local function title(f, rods, extra)
   local a = f:attrs("/")
   local keys = {}
-  for _, k in ipairs { "mu", "eps", "dt" } do
+  -- a bdf run has no fixed dt (its attribute is 0): its tolerance instead
+  local bdf = a.method == "bdf"
+  for _, k in ipairs { "mu", "eps", bdf and "rtol" or "dt" } do
     if type(a[k]) == "number" then keys[#keys + 1] = string.format("%s = %g", k, a[k]) end
   end
+  if bdf then table.insert(keys, #keys, "bdf") end
   local ns = {}
   for i, r in ipairs(rods) do ns[i] = tostring(r.n) end
   keys[#keys + 1] = (#rods > 1 and "rods " .. rods[1].k .. "-" .. rods[#rods].k .. ", " or "")

@@ -102,6 +102,18 @@ run plot two.h5 flow -o x.png
 check "flow of a file without node forces: exit 1" test "$status" -eq 1
 check "... saying how to record them" has err 'record = { "forces" }'
 
+# a bdf run's title gives its tolerance, not the 0 of its dt attribute
+cat >bdf.lua <<'EOF'
+local rod = rodlab.rod { n = 20, ds = 0.1 }
+rod:intrinsic { 1, 0, 1.5 }
+local sim = rodlab.sim { rods = { rod }, mu = 8.9e-8, eps = 0.5, method = "bdf", rtol = 1e-5 }
+sim:run { t_end = 2e-5, output = "bdf.h5", every_t = 1e-5, progress = false }
+EOF
+"$rodlab" run bdf.lua >/dev/null 2>&1
+run plot bdf.h5 energy -o bdf.svg
+check "a bdf run's title: its method and rtol, no dt" \
+  eval 'test "$status" -eq 0 && grep -q "eps = 0.5, bdf, rtol = 1e-05, n = 20" bdf.svg && ! grep -q "dt = 0" bdf.svg'
+
 # --help: every kind and every option
 run plot --help
 check "plot --help exits 0" test "$status" -eq 0
