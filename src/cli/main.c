@@ -462,6 +462,15 @@ static int runtool(lua_State *L, int argc, char **argv) {
 ** its share i of the cases, as under a Slurm job array. Returns 0 if every
 ** child did, else the status of the first (in task order) that failed.
 */
+static pid_t *job_pids; /* the children of run_jobs, for forward_stop */
+static long job_count;
+
+/* SIGTERM or SIGHUP to the parent ends the children as it would one run */
+static void forward_stop(int sig) {
+  for (long j = 0; j < job_count; j++)
+    if (job_pids[j] > 0) kill(job_pids[j], sig);
+}
+
 static int run_jobs(int argc, char **argv, int at, long njobs) {
   char **args = malloc((size_t)argc * sizeof *args);
   pid_t *pids = calloc((size_t)njobs, sizeof *pids);
@@ -481,12 +490,26 @@ static int run_jobs(int argc, char **argv, int at, long njobs) {
   char run[32], count[32];
   snprintf(run, sizeof run, "%ld", (long)getpid());
   snprintf(count, sizeof count, "%ld", njobs);
-  /* Ctrl-C reaches the children (same process group); this one waits for them */
-  struct sigaction ign, old;
+  /* Ctrl-C reaches the children (same process group); this one waits for
+     them. SIGTERM and SIGHUP, sent to this one alone, are passed on: held
+     until every child is started, so that each gets them. */
+  struct sigaction ign, fwd, old, old_term, old_hup;
   ign.sa_handler = SIG_IGN;
   ign.sa_flags = 0;
   sigemptyset(&ign.sa_mask);
   sigaction(SIGINT, &ign, &old);
+  fwd.sa_handler = forward_stop;
+  fwd.sa_flags = SA_RESTART;
+  sigemptyset(&fwd.sa_mask);
+  sigset_t stops, mask;
+  sigemptyset(&stops);
+  sigaddset(&stops, SIGTERM);
+  sigaddset(&stops, SIGHUP);
+  sigprocmask(SIG_BLOCK, &stops, &mask);
+  job_pids = pids;
+  job_count = njobs;
+  sigaction(SIGTERM, &fwd, &old_term);
+  sigaction(SIGHUP, &fwd, &old_hup);
   fflush(NULL);
   for (long j = 0; j < njobs; j++) {
     pid_t pid = fork();
@@ -494,6 +517,7 @@ static int run_jobs(int argc, char **argv, int at, long njobs) {
       char id[32];
       snprintf(id, sizeof id, "%ld", j);
       sigaction(SIGINT, &old, NULL);
+      sigprocmask(SIG_SETMASK, &mask, NULL);
       setenv("RODLAB_TASK_ID", id, 1);
       setenv("RODLAB_TASK_COUNT", count, 1);
       setenv("RODLAB_TASK_RUN", run, 1);
@@ -507,6 +531,7 @@ static int run_jobs(int argc, char **argv, int at, long njobs) {
     }
     pids[j] = pid;
   }
+  sigprocmask(SIG_SETMASK, &mask, NULL);
   int result = EXIT_SUCCESS;
   for (long j = 0; j < njobs; j++) {
     int st = 0;
@@ -519,6 +544,9 @@ static int run_jobs(int argc, char **argv, int at, long njobs) {
     if (code && !result) result = code;
   }
   sigaction(SIGINT, &old, NULL);
+  sigaction(SIGTERM, &old_term, NULL);
+  sigaction(SIGHUP, &old_hup, NULL);
+  job_count = 0;
   free(args);
   free(pids);
   return result;

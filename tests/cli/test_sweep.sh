@@ -87,6 +87,36 @@ check "an unknown key is refused" has err "rodlab.sweep: unknown key 'retry'"
 "$rodlab" -e 'rodlab.sweep{ output = "x", cases = { { a = 1 }, { a = 1 } }, run = print }' >out 2>err
 check "two cases of one name are refused" has err "cases 1 and 2 have the same name 'a=1'"
 
+# SIGTERM to `run --jobs` (as a batch system sends it) ends every job as it
+# would end one run: each case's file closed with its stop reason, no job left
+mkdir term
+cat >term/long.lua <<'EOF'
+rodlab.sweep { output = "lg", params = { k = { 1, 2 } }, run = function(p, out)
+  local rod = rodlab.rod { n = 30, ds = 0.1 }
+  rod:intrinsic { p.k, 0, 1 }
+  local sim = rodlab.sim { rods = { rod }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+  sim:run { steps = 100000000, output = out, every = 1000, progress = false }
+end }
+EOF
+(cd term && exec "$rodlab" run --jobs 2 long.lua) >out 2>err &
+parent=$!
+for _ in $(seq 50); do [ -s term/lg/k=1.h5 ] && [ -s term/lg/k=2.h5 ] && break; sleep 0.2; done
+children=$(pgrep -P $parent | tr '\n' ' ')
+kill -TERM $parent
+for _ in $(seq 100); do kill -0 $parent 2>/dev/null || break; sleep 0.1; done
+wait $parent
+status=$?
+alive=""
+for c in $children; do kill -0 "$c" 2>/dev/null && alive="$alive $c"; done
+check "SIGTERM to run --jobs: exit 143 (got $status)" [ $status -eq 143 ]
+check "... both jobs were running ($children) and none is left ($alive)" \
+  [ "$(echo $children | wc -w)" -eq 2 -a -z "$alive" ]
+for k in 1 2; do
+  check "... case k=$k was interrupted, its output kept" grep -q "interrupted at step .*output kept in lg/k=$k.h5" err
+  check "... case k=$k's file says why it stopped" \
+    "$rodlab" -e "local f = rodlab.open('term/lg/k=$k.h5'); os.exit(f:attrs('/').stop_reason:find('^interrupted at step') and 0 or 1)"
+done
+
 if [ $mpi -eq 1 ]; then
   for k in 2 3; do
     (cd mpi$k && mpirun --oversubscribe -n $k "$rodlab" run "$sweep" out=sw) >out 2>err
