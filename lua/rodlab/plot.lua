@@ -562,7 +562,7 @@ function plot.flow(file, out, opts)
   end
   local t = f:read("/time")
   local rec = opts.time and record_at(t, opts.time) or #t
-  local nodes, forces, torques, shapes = {}, {}, {}, {}
+  local nodes, forces, torques, shapes, pos_of = {}, {}, {}, {}, {}
   for i, r in ipairs(rods) do
     local _, kinds = f:list(r.group)
     if kinds.forces ~= "dataset" or kinds.torques ~= "dataset" then
@@ -571,7 +571,7 @@ function plot.flow(file, out, opts)
     end
     local pos = f:read(r.group .. "/positions")[rec]
     local g, m = f:read(r.group .. "/forces")[rec], f:read(r.group .. "/torques")[rec]
-    shapes[i] = pos
+    shapes[i], pos_of[r.k] = pos, pos
     for k = 1, #pos do nodes[#nodes + 1], forces[#forces + 1], torques[#torques + 1] = pos[k], g[k], m[k] end
   end
   local _, top = f:list("/")
@@ -580,7 +580,7 @@ function plot.flow(file, out, opts)
     local rf, rt = f:read("/reactions/force")[rec], f:read("/reactions/torque")[rec]
     local rr, rn = as_list(ra.rod), as_list(ra.node)
     for q = 1, #rf do
-      nodes[#nodes + 1] = f:read("/rod" .. rr[q] .. "/positions")[rec][rn[q]]
+      nodes[#nodes + 1] = pos_of[rr[q]][rn[q]]
       forces[#forces + 1], torques[#torques + 1] = rf[q], rt[q]
     end
   end
