@@ -1429,7 +1429,8 @@ static int write_failed(rl_h5 *h, rl_err *err, const char *what) {
 }
 
 /* What a record holds beyond the rods' own, asked of the sim before
-   anything of the record is written (a callback may fail). */
+   anything of the record is written (a callback may fail). Its flow
+   evaluations are follow_record's too (the ranks that do not write). */
 typedef struct outside_rec {
   rl_sim_work work;
   const rl_reaction *re;
@@ -1735,6 +1736,24 @@ static int sink_finish(void *ctx, rl_sim *sim, const char *why, rl_err *err) {
   rl_h5_set_final_step(h, rl_sim_steps(sim));
   h->stats = rl_sim_stats_get(sim);
   return rl_h5_close(h, why, err) ? err->code : RL_OK;
+}
+
+/* What rl_h5_append evaluates of the sim for a record: the flow (in
+   rl_sim_velocities), and the velocity parts (gather_outside) if recorded. */
+static int follow_record(void *ctx, rl_sim *sim, rl_err *err) {
+  const unsigned record = *(const unsigned *)ctx;
+  rl_sim_parts pt;
+  if (!rl_sim_velocities(sim, err)) return err->code;
+  return (record & RL_H5_PARTS) ? rl_sim_velocity_parts(sim, &pt, err) : RL_OK;
+}
+
+static int follow_finish(void *ctx, rl_sim *sim, const char *why, rl_err *err) {
+  (void)ctx, (void)sim, (void)why, (void)err;
+  return RL_OK;
+}
+
+rl_sink rl_h5_follower_sink(const unsigned *record) {
+  return (rl_sink){(void *)record, follow_record, follow_finish};
 }
 
 rl_sink rl_h5_sink(rl_h5 *h) {

@@ -83,6 +83,11 @@ int rl_h5_close(rl_h5 *h, const char *stop_reason, rl_err *err);
 /* The sink of a run (step/run.h) writing to h: a record is rl_h5_append,
    the finish records the final step and closes h, which is then freed. */
 rl_sink rl_h5_sink(rl_h5 *h);
+/* The sink of a run that writes nothing but makes every flow evaluation a
+   record of rl_h5_append with these record flags (meta->record) makes: for
+   the ranks of a distributed sim (kernel/stokes_dist.h) other than the one
+   writing, whose evaluations are collective. *record must outlive the run. */
+rl_sink rl_h5_follower_sink(const unsigned *record);
 
 /*
 ** Put sim in the state of record `record` (0-based; -1: the last) of an

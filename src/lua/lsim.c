@@ -586,21 +586,6 @@ static int call_stop(void *ctx, rl_sim *sim, int *stop, rl_err *err) {
   return c->out && rl_h5_note_changes(c->out, sim, err) ? RL_EIO : RL_OK;
 }
 
-/*
-** The sink of a distributed sim's ranks other than 0, which write no file:
-** each makes the evaluations rank 0 makes for a record (an evaluation is
-** collective): the flow, and its parts if the record holds them (ctx: the
-** record flags).
-*/
-static int follow_record(void *ctx, rl_sim *sim, rl_err *err) {
-  const unsigned record = *(const unsigned *)ctx;
-  rl_sim_parts pt;
-  if (!rl_sim_velocities(sim, err)) return err->code;
-  return (record & RL_H5_PARTS) ? rl_sim_velocity_parts(sim, &pt, err) : RL_OK;
-}
-
-static int follow_finish(void *ctx, rl_sim *sim, const char *why, rl_err *err) { return RL_OK; }
-
 static const char *const run_keys[] = {"t_end", "steps", "stop", "check_every", "output",
                                        "every", "every_t", "overwrite", "append", "progress", "record",
                                        NULL};
@@ -693,7 +678,7 @@ static int s_run(lua_State *L) {
   rl_lua_check_args_read(L, fn);
   rl_sink sink;
   if (output && follower) {
-    sink = (rl_sink){&record, follow_record, follow_finish};
+    sink = rl_h5_follower_sink(&record); /* rank 0 writes */
     o.sink = &sink;
   } else if (output) {
     rl_h5_meta meta;
