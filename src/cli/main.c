@@ -71,7 +71,7 @@ static void laction(int sig) {
   sigemptyset(&sa.sa_mask);
   sigaction(sig, &sa, NULL);
   got_signal = sig;
-  interrupted = 1;
+  interrupted = sig; /* the sims name it */
   lua_sethook(globalL, lstop, flag, 1);
 }
 

@@ -402,11 +402,7 @@ int rl_bdf_step(rl_sim *sim, long nsteps, rl_err *err) {
   }
   if ((rc = settings(sim, err))) return rc;
   for (long s = 0; s < nsteps; s++) {
-    if (sim->interrupt && *sim->interrupt) {
-      *sim->interrupt = 0;
-      return rl_err_set(err, RL_EINTERRUPT, "interrupted at step %ld (t = %.9g s)",
-                        sim->steps, sim->t);
-    }
+    if ((rc = rl_sim_check_interrupt(sim, err))) return rc;
     /* the work of loads and motors (M43), by the trapezoid rule over the step */
     const int outside = rl_sim_has_outside(sim);
     const double t0 = sim->t;

@@ -62,13 +62,8 @@ static int check_reversal(rl_sim *sim, rl_err *err) {
 int rl_euler_step(rl_sim *sim, long nsteps, rl_err *err) {
   const double dt = sim->p.dt;
   for (long s = 0; s < nsteps; s++) {
-    if (sim->interrupt && *sim->interrupt) {
-      *sim->interrupt = 0;
-      return rl_err_set(err, RL_EINTERRUPT, "interrupted at step %ld (t = %.9g s)",
-                        sim->steps, sim->t);
-    }
-    int rc = rl_sim_eval(sim, sim->t, err);
-    if (rc || (rc = rl_sim_check_state(sim, dt, err)) || (rc = check_reversal(sim, err)))
+    int rc = rl_sim_check_interrupt(sim, err);
+    if (rc || (rc = rl_sim_eval(sim, sim->t, err)) || (rc = rl_sim_check_state(sim, dt, err)) || (rc = check_reversal(sim, err)))
       return rc;
     for (size_t i = 0; i < sim->nrods; i++) {
       sim->xs[i] = rl_rod_positions_mut(sim->rods[i]);

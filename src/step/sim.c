@@ -4,6 +4,7 @@
 ** diagnosis (M33-M35). The integrators are in step/euler.c and step/bdf.c.
 */
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -190,6 +191,15 @@ int rl_sim_set_threads(rl_sim *sim, int nthreads, rl_err *err) {
 int rl_sim_threads(const rl_sim *sim) { return rl_pool_threads(sim->pool); }
 
 void rl_sim_set_interrupt(rl_sim *sim, volatile sig_atomic_t *flag) { sim->interrupt = flag; }
+
+int rl_sim_check_interrupt(rl_sim *sim, rl_err *err) {
+  if (!sim->interrupt || !*sim->interrupt) return RL_OK;
+  const int sig = *sim->interrupt;
+  *sim->interrupt = 0;
+  return rl_err_set(err, RL_EINTERRUPT, "interrupted%s at step %ld (t = %.9g s)",
+                    sig == SIGTERM ? " by SIGTERM" : sig == SIGHUP ? " by SIGHUP" : "",
+                    sim->steps, sim->t);
+}
 
 void rl_sim_set_sums(rl_sim *sim, rl_sums sums) {
   sim->sums = sums;

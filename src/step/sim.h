@@ -97,8 +97,9 @@ typedef int (*rl_sums_hook)(void *ctx, rl_stokes *s, size_t n, const double *x,
                             double *u, double *w, rl_err *err);
 void rl_sim_set_sums_hook(rl_sim *sim, rl_sums_hook fn, void *ctx);
 
-/* The flag a signal handler sets to stop a run, or NULL for none: the sim
-   checks it before every step and clears it when it stops for it. */
+/* The flag a signal handler sets to stop a run (to the signal's number), or
+   NULL for none: the sim checks it before every step and clears it when it
+   stops for it, with an error that names SIGTERM and SIGHUP. */
 void rl_sim_set_interrupt(rl_sim *sim, volatile sig_atomic_t *flag);
 
 /*

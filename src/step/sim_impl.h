@@ -77,6 +77,8 @@ void rl_sim_mark_stepped(rl_sim *sim);
    computed): RL_OK or RL_EUNSTABLE with the diagnosis of explain. dt is
    the step about to be taken. */
 int rl_sim_check_state(rl_sim *sim, double dt, rl_err *err);
+/* RL_EINTERRUPT (and the flag cleared) if the interrupt flag is set, before a step. */
+int rl_sim_check_interrupt(rl_sim *sim, rl_err *err);
 /* RL_EUNSTABLE: "run went unstable at step N (t): what", and the stiffest
    mode of the current state (M33, M35), for a step dt. */
 int rl_sim_unstable(rl_sim *sim, double dt, const char *what, rl_err *err);

@@ -112,9 +112,9 @@ check "SIGTERM to run --jobs: exit 143 (got $status)" [ $status -eq 143 ]
 check "... both jobs were running ($children) and none is left ($alive)" \
   [ "$(echo $children | wc -w)" -eq 2 -a -z "$alive" ]
 for k in 1 2; do
-  check "... case k=$k was interrupted, its output kept" grep -q "interrupted at step .*output kept in lg/k=$k.h5" err
+  check "... case k=$k was interrupted by SIGTERM, its output kept" grep -q "interrupted by SIGTERM at step .*output kept in lg/k=$k.h5" err
   check "... case k=$k's file says why it stopped" \
-    "$rodlab" -e "local f = rodlab.open('term/lg/k=$k.h5'); os.exit(f:attrs('/').stop_reason:find('^interrupted at step') and 0 or 1)"
+    "$rodlab" -e "local f = rodlab.open('term/lg/k=$k.h5'); os.exit(f:attrs('/').stop_reason:find('^interrupted by SIGTERM at step') and 0 or 1)"
 done
 
 if [ $mpi -eq 1 ]; then
