@@ -194,10 +194,97 @@ static void test_global_heap(void) {
   corrupted_collection("a free space of size 0", 72, 0);
 }
 
+/* A 1-D (or scalar, n = 0) string dataset of type t holding data. */
+static void string_dataset(hid_t f, const char *name, hid_t t, hsize_t n, const void *data) {
+  hid_t sp = n ? H5Screate_simple(1, &n, NULL) : H5Screate(H5S_SCALAR);
+  hid_t d = H5Dcreate2(f, name, t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(d);
+  H5Sclose(sp);
+}
+
+/* Reads the strings of dataset name as the Lua binding does (sizes, then
+   the text) and joins them with '|' into out; -1 and err on failure. */
+static int joined(rl_h5file *r, const char *name, char *out, size_t len, rl_err *err) {
+  size_t n, total;
+  if (rl_h5file_strings(r, name, NULL, 0, NULL, 0, &n, &total, err) < 0) return -1;
+  char *text = malloc(total + 1);
+  size_t *ends = malloc((n + 1) * sizeof *ends);
+  int rc = rl_h5file_strings(r, name, text, total, ends, n, &n, &total, err);
+  out[0] = '\0';
+  for (size_t i = 0, start = 0; rc == 0 && i < n; start = ends[i], i++)
+    snprintf(out + strlen(out), len - strlen(out), "%s%.*s", i ? "|" : "", (int)(ends[i] - start),
+             text + start);
+  free(text);
+  free(ends);
+  return rc;
+}
+
+/* String datasets: variable length in UTF-8 and ASCII, fixed length with and
+   without padding, a scalar; a 2-D one and numbers are refused. */
+static void test_strings(void) {
+  const char *path = "test_h5read_strings.h5";
+  hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t vl = H5Tcopy(H5T_C_S1);
+  H5Tset_size(vl, H5T_VARIABLE);
+  const char *ascii[] = {"done", "", "failed"};
+  string_dataset(f, "ascii", vl, 3, ascii);
+  string_dataset(f, "scalar", vl, 0, &ascii[2]);
+  H5Tset_cset(vl, H5T_CSET_UTF8);
+  const char *utf8[] = {"na\xc3\xafve", "\xc2\xb5m"};
+  string_dataset(f, "utf8", vl, 2, utf8);
+  hid_t fixed = H5Tcopy(H5T_C_S1);
+  H5Tset_size(fixed, 4);
+  H5Tset_strpad(fixed, H5T_STR_NULLPAD);
+  string_dataset(f, "fixed", fixed, 3, "ab\0\0abcdx\0\0\0");
+  hsize_t dims[2] = {2, 2};
+  hid_t sp = H5Screate_simple(2, dims, NULL);
+  hid_t d = H5Dcreate2(f, "matrix", fixed, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dclose(d);
+  H5Sclose(sp);
+  double x = 1;
+  hsize_t one = 1;
+  sp = H5Screate_simple(1, &one, NULL);
+  d = H5Dcreate2(f, "number", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &x);
+  H5Dclose(d);
+  H5Sclose(sp);
+  H5Tclose(vl);
+  H5Tclose(fixed);
+  H5Fclose(f);
+
+  rl_err err = {0};
+  rl_h5file *r = rl_h5file_open(path, &err);
+  CHECK(r != NULL, "open: %s", err.msg);
+  if (!r) return;
+  char out[256];
+  CHECK(rl_h5file_is_string(r, "ascii", &err) == 1 && rl_h5file_is_string(r, "number", &err) == 0,
+        "is_string tells strings from numbers");
+  CHECK(joined(r, "ascii", out, sizeof out, &err) == 0 && strcmp(out, "done||failed") == 0,
+        "variable-length ASCII: '%s' %s", out, err.msg);
+  CHECK(joined(r, "utf8", out, sizeof out, &err) == 0 &&
+        strcmp(out, "na\xc3\xafve|\xc2\xb5m") == 0, "variable-length UTF-8: '%s' %s", out, err.msg);
+  CHECK(joined(r, "fixed", out, sizeof out, &err) == 0 && strcmp(out, "ab|abcd|x") == 0,
+        "fixed length, padded and full: '%s' %s", out, err.msg);
+  CHECK(joined(r, "scalar", out, sizeof out, &err) == 0 && strcmp(out, "failed") == 0,
+        "a scalar string: '%s' %s", out, err.msg);
+  size_t n, total;
+  CHECK(rl_h5file_strings(r, "matrix", NULL, 0, NULL, 0, &n, &total, &err) < 0 &&
+        strstr(err.msg, "is not a list of strings"), "a 2-D string dataset is refused: %s", err.msg);
+  CHECK(rl_h5file_strings(r, "number", NULL, 0, NULL, 0, &n, &total, &err) < 0 &&
+        strstr(err.msg, "is not a list of strings"), "numbers are refused: %s", err.msg);
+  char small[4];
+  size_t ends[3];
+  CHECK(rl_h5file_strings(r, "ascii", small, sizeof small, ends, 3, &n, &total, &err) < 0 &&
+        strstr(err.msg, "changed while it was read"), "a buffer too small is an error: %s", err.msg);
+  rl_h5file_close(r);
+}
+
 int main(void) {
   rl_h5_quiet();
   test_other_files();
   test_sizes();
   test_global_heap();
+  test_strings();
   return check_report("test_h5read");
 }

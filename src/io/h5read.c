@@ -499,6 +499,91 @@ int rl_h5file_is_integer(rl_h5file *f, const char *dataset, rl_err *err) {
   return is;
 }
 
+int rl_h5file_is_string(rl_h5file *f, const char *dataset, rl_err *err) {
+  hid_t d = open_kind(f, dataset, H5I_DATASET, "dataset", err);
+  if (d < 0) return -1;
+  hid_t type = H5Dget_type(d);
+  H5Dclose(d);
+  if (type < 0) return rl_h5_fail(err, f->path, "cannot read the type of '%s'", dataset);
+  int is = H5Tget_class(type) == H5T_STRING;
+  H5Tclose(type);
+  return is;
+}
+
+#define STRINGS_MAX ((size_t)1 << 30) /* bytes of one string dataset read */
+
+/* Copies string s (at most len bytes, to a NUL) as number i, or counts it. */
+static int put_string(const char *s, size_t len, size_t i, char *text, size_t text_cap,
+                      size_t *ends, size_t ends_cap, size_t *total) {
+  size_t k = s ? strnlen(s, len) : 0;
+  if (k > STRINGS_MAX - *total) return -1;
+  if (text) {
+    if (i >= ends_cap || *total + k > text_cap) return -1;
+    memcpy(text + *total, s, k);
+    ends[i] = *total + k;
+  }
+  *total += k;
+  return 0;
+}
+
+int rl_h5file_strings(rl_h5file *f, const char *dataset, char *text, size_t text_cap,
+                      size_t *ends, size_t ends_cap, size_t *n, size_t *total, rl_err *err) {
+  hid_t d = open_kind(f, dataset, H5I_DATASET, "dataset", err);
+  if (d < 0) return -1;
+  hid_t type = H5Dget_type(d), space = H5Dget_space(d), mem = -1;
+  int rc = -1, rank = space < 0 ? -1 : H5Sget_simple_extent_ndims(space);
+  hsize_t dim = 1;
+  void *buf = NULL;
+  *total = 0;
+  if (type < 0 || rank < 0 || (rank == 1 && H5Sget_simple_extent_dims(space, &dim, NULL) < 0)) {
+    rl_h5_fail(err, f->path, "cannot read the shape of '%s'", dataset);
+    goto done;
+  }
+  if (H5Tget_class(type) != H5T_STRING || rank > 1) {
+    rl_err_set(err, RL_EIO, "dataset '%s' in '%s' is not a list of strings", dataset, f->path);
+    goto done;
+  }
+  const int vlen = H5Tis_variable_str(type) > 0;
+  const size_t size = vlen ? sizeof(char *) : H5Tget_size(type);
+  if (size == 0 || dim > STRINGS_MAX / size) {
+    rl_err_set(err, RL_EIO, "dataset '%s' in '%s' holds more than %zu bytes of strings", dataset,
+               f->path, STRINGS_MAX);
+    goto done;
+  }
+  *n = (size_t)dim;
+  if (dim == 0) {
+    rc = 0;
+    goto done;
+  }
+  /* the file's character set: HDF5 converts none of ASCII and UTF-8 to the other */
+  if ((mem = H5Tcopy(H5T_C_S1)) < 0 || H5Tset_size(mem, vlen ? H5T_VARIABLE : size) < 0 ||
+      H5Tset_cset(mem, H5Tget_cset(type)) < 0 ||
+      (!vlen && H5Tset_strpad(mem, H5T_STR_NULLPAD) < 0) || /* a full string keeps its last byte */
+      !(buf = calloc((size_t)dim, size)) ||
+      H5Dread(d, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0) {
+    rl_h5_fail(err, f->path, "cannot read dataset '%s'", dataset);
+    if (buf && vlen) H5Dvlen_reclaim(mem, space, H5P_DEFAULT, buf);
+    goto done;
+  }
+  rc = 0;
+  for (size_t i = 0; rc == 0 && i < (size_t)dim; i++)
+    rc = vlen ? put_string(((char **)buf)[i], STRINGS_MAX, i, text, text_cap, ends, ends_cap,
+                           total)
+              : put_string((char *)buf + i * size, size, i, text, text_cap, ends, ends_cap,
+                           total);
+  if (rc)
+    rl_err_set(err, RL_EIO, "dataset '%s' in '%s' %s", dataset, f->path,
+               text ? "changed while it was read" : "holds more than 1 GiB of strings");
+  if (vlen) H5Dvlen_reclaim(mem, space, H5P_DEFAULT, buf);
+done:
+  free(buf);
+  if (mem >= 0) H5Tclose(mem);
+  if (space >= 0) H5Sclose(space);
+  if (type >= 0) H5Tclose(type);
+  H5Dclose(d);
+  return rc;
+}
+
 /* Attributes. */
 
 static herr_t count_attr(hid_t loc, const char *name, const H5A_info_t *info, void *ud) {

@@ -46,6 +46,18 @@ int rl_h5file_read(rl_h5file *f, const char *dataset, double *buf, size_t count,
                    rl_err *err);
 /* 1 if the dataset stores integers (still read as doubles), 0 if not. */
 int rl_h5file_is_integer(rl_h5file *f, const char *dataset, rl_err *err);
+/* 1 if the dataset stores strings (fixed or variable length), 0 if not. */
+int rl_h5file_is_string(rl_h5file *f, const char *dataset, rl_err *err);
+/*
+** The strings of a scalar or 1-D string dataset. With text NULL, *n gets
+** their count and *total the bytes they need (at most 1 GiB). Otherwise
+** the strings are written one after another into text (text_cap bytes),
+** string i ending at ends[i] (ends_cap entries), and *n, *total are set
+** again; a file that grew between the two calls beyond the capacities is an
+** error. Embedded NULs end a string. Nothing of HDF5's is left allocated.
+*/
+int rl_h5file_strings(rl_h5file *f, const char *dataset, char *text, size_t text_cap,
+                      size_t *ends, size_t ends_cap, size_t *n, size_t *total, rl_err *err);
 
 /* Attributes of a group or dataset, in name order (same conventions). */
 int rl_h5file_nattrs(rl_h5file *f, const char *obj, size_t *count, rl_err *err);

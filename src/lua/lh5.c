@@ -115,6 +115,32 @@ static void push_nested(lua_State *L, const double *buf, const size_t *dims, int
 }
 
 /* file:read(name) -> nested tables (a number for a scalar), { dims } */
+/* f:read of a string dataset: { s, ... } and { n }. The strings are sized
+   first, then copied into Lua userdata, so an error leaks nothing. */
+static int read_strings(lua_State *L, const char *fn, rl_h5file *f, const char *name) {
+  rl_err err;
+  size_t n, total;
+  if (rl_h5file_strings(f, name, NULL, 0, NULL, 0, &n, &total, &err) < 0)
+    return luaL_error(L, "%s: %s", fn, err.msg);
+  if (n > INT_MAX)
+    return luaL_error(L, "%s: dataset '%s' in '%s' has %I strings: too many for a Lua table", fn,
+                      name, rl_h5file_path(f), (lua_Integer)n);
+  char *text = lua_newuserdatauv(L, total + 1, 0);
+  size_t *ends = lua_newuserdatauv(L, (n + 1) * sizeof *ends, 0);
+  const size_t cap_n = n, cap_text = total;
+  if (rl_h5file_strings(f, name, text, cap_text, ends, cap_n, &n, &total, &err) < 0)
+    return luaL_error(L, "%s: %s", fn, err.msg);
+  lua_createtable(L, (int)n, 0);
+  for (size_t i = 0, start = 0; i < n; start = ends[i], i++) {
+    lua_pushlstring(L, text + start, ends[i] - start);
+    lua_rawseti(L, -2, (lua_Integer)i + 1);
+  }
+  lua_createtable(L, 1, 0);
+  lua_pushinteger(L, (lua_Integer)n);
+  lua_rawseti(L, -2, 1);
+  return 2;
+}
+
 static int f_read(lua_State *L) {
   const char *fn = "rodlab.h5file:read";
   rl_h5file *f = check_open(L, fn);
@@ -122,6 +148,9 @@ static int f_read(lua_State *L) {
   rl_err err;
   int rank;
   size_t dims[RL_H5_MAXRANK], count = 1;
+  int strings = rl_h5file_is_string(f, name, &err);
+  if (strings < 0) return luaL_error(L, "%s: %s", fn, err.msg);
+  if (strings) return read_strings(L, fn, f, name);
   int integer = rl_h5file_is_integer(f, name, &err);
   if (integer < 0 || rl_h5file_dims(f, name, &rank, dims, &err) < 0)
     return luaL_error(L, "%s: %s", fn, err.msg);

@@ -144,4 +144,15 @@ do -- <close> closes at the end of the scope
   T.check(tostring(kept) == "rodlab.h5file: closed", "closed by <close>")
 end
 
+-- string datasets: a results table's columns read back as lists of strings
+do
+  rodlab.write_table("lua_test_h5_table.h5", {
+    { name = "status", values = { "done", "", "failed" } }, { name = "steps", values = { 1, 2, 3 } } })
+  local t <close> = rodlab.open("lua_test_h5_table.h5")
+  local s, dims = t:read("/status")
+  T.check(#s == 3 and s[1] == "done" and s[2] == "" and s[3] == "failed" and dims[1] == 3 and #dims == 1,
+    "a string column reads as a list of strings")
+  T.check(t:read("/steps")[3] == 3, "the number column beside it")
+end
+
 T.report()
