@@ -25,6 +25,17 @@ function testing.new(name)
         want, tol, rel and " relative" or ""))
   end
 
+  -- f() must fail with a message that holds text (plain) and names the
+  -- calling script and a line: the error is reported where the user wrote it.
+  function t.fails(f, text)
+    local script = debug.getinfo(2, "S").short_src
+    local ok, msg = pcall(f)
+    t.check(not ok, "expected an error containing: " .. text)
+    if ok then return end
+    t.check(msg:find(text, 1, true) ~= nil, ("message %q lacks %q"):format(msg, text))
+    t.check(msg:find(script, 1, true) and msg:find(":%d+:"), "message names the script line: " .. msg)
+  end
+
   function t.report()
     print(string.format("%s: %d passed, %d failed", name, t.passed, t.failed))
     if t.failed > 0 then error(name .. ": " .. t.failed .. " check(s) failed", 0) end

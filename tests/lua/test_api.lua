@@ -1,19 +1,8 @@
 -- The Lua API of issue 2, and every error message of bad input.
-local passed, failed = 0, 0
-local function check(cond, what)
-  if cond then passed = passed + 1 else failed = failed + 1; io.stderr:write("FAIL: ", what, "\n") end
-end
-local this = debug.getinfo(1, "S").short_src
-
--- err(f, pattern): f() must fail with a message that matches pattern (plain
--- text) and names this script and a line.
-local function err(f, text)
-  local ok, msg = pcall(f)
-  check(not ok, "expected an error containing: " .. text)
-  if ok then return end
-  check(msg:find(text, 1, true) ~= nil, ("message %q lacks %q"):format(msg, text))
-  check(msg:find(this, 1, true) and msg:find(":%d+:"), "message names the script line: " .. msg)
-end
+local T = require("rodlab.testing").new("test_api")
+-- err(f, text): f() must fail with a message that holds text and names this
+-- script and a line
+local check, err = T.check, T.fails
 
 check(require("rodlab") == rodlab, "require 'rodlab' is the global")
 check(type(rodlab.version) == "string", "rodlab.version")
@@ -240,5 +229,4 @@ do
   check(cl:find("test_api.lua", 1, true) and not cl:find("forged", 1, true), "command line: " .. cl)
 end
 
-print(("test_api: %d passed, %d failed"):format(passed, failed))
-if failed > 0 then error("test_api failed") end
+T.report()

@@ -1,18 +1,8 @@
 -- method = "bdf" from Lua (docs/lua-api.md "Error-controlled stepping"):
 -- options and their errors, a Lua Omega, t_end, every_t, energy_below,
 -- stats, the HDF5 attributes; and the stats of Euler.
-local passed, failed = 0, 0
-local function check(cond, what)
-  if cond then passed = passed + 1 else failed = failed + 1; io.stderr:write("FAIL: ", what, "\n") end
-end
-local this = debug.getinfo(1, "S").short_src
-local function err(f, text)
-  local ok, msg = pcall(f)
-  check(not ok, "expected an error containing: " .. text)
-  if ok then return end
-  check(msg:find(text, 1, true) ~= nil, ("message %q lacks %q"):format(msg, text))
-  check(msg:find(this, 1, true) and msg:find(":%d+:"), "message names the script line: " .. msg)
-end
+local T = require("rodlab.testing").new("test_bdf.lua")
+local check, err = T.check, T.fails
 
 local function standard()
   local rod = rodlab.rod{ n = 100, ds = 0.1 }
@@ -151,5 +141,4 @@ err(function() rodlab.sim{ rods = { standard() }, mu = 8.9e-8, eps = 0.5, method
 err(function() rodlab.sim{ rods = { standard() }, mu = 8.9e-8, eps = 0.5, dt = 1e-7, max_order = 2 } end,
     "'max_order' is an option of method = \"bdf\"")
 
-print(("test_bdf.lua: %d passed, %d failed"):format(passed, failed))
-if failed > 0 then os.exit(1) end
+T.report()

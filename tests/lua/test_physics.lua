@@ -2,15 +2,7 @@
 -- power, the flow at points, units, the variational torque, the regime
 -- warnings and the extra HDF5 records; every error names the key and value.
 local T = require("rodlab.testing").new("test_physics")
-local this = debug.getinfo(1, "S").short_src
-
-local function err(f, text)
-  local ok, msg = pcall(f)
-  T.check(not ok, "expected an error containing: " .. text)
-  if ok then return end
-  T.check(msg:find(text, 1, true) ~= nil, ("message %q lacks %q"):format(msg, text))
-  T.check(msg:find(this, 1, true) and msg:find(":%d+:"), "message names the script line: " .. msg)
-end
+local err = T.fails
 
 local function maxabs3(list)
   local m = 0
