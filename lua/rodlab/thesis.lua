@@ -18,7 +18,7 @@ thesis.standard = {
   n = 100, ds = 0.1, dt = 1e-7, eps = 0.5, mu = 8.9e-8,
   a1 = 3.5e-3, a2 = 3.5e-3, a3 = 3.5e-3, b1 = 0.8, b2 = 0.8, b3 = 0.8,
   method = os.getenv("RODLAB_METHOD") or "euler",
-  rtol = tonumber(os.getenv("RODLAB_RTOL") or "") or 1e-6,
+  rtol = tonumber(os.getenv("RODLAB_RTOL") or "") or rodlab.params("sim").rtol.default,
 }
 
 -- Section 4.1's relaxation: Omega (1/um) and the stop criterion E <= stop

@@ -50,15 +50,22 @@ local KEYS = {
   torque = "number or function", start = "table", mu = "number", eps = "number",
   t_end = "number", window = "number", output = "string", method = "string",
   dt = "number", sample = "integer", every = "integer", sample_t = "number", every_t = "number",
-  rtol = "number", atol = "number", dt_max = "number", max_order = "integer",
 }
 local EULER_ONLY = {
-  { "dt", "is Euler's step; method \"bdf\" steps by its error control (rtol, atol, dt_max, max_order)" },
+  { "dt", "is Euler's step; method \"bdf\" steps by its error control (rtol, atol, dt_max, ...)" },
   { "sample", "counts Euler steps; method \"bdf\" samples every sample_t seconds" },
   { "every", "counts Euler steps; method \"bdf\" records its samples, every sample_t seconds" },
   { "every_t", "sets Euler's records; method \"bdf\" records its samples, every sample_t seconds" },
 }
-local BDF_ONLY = { "rtol", "atol", "dt_max", "max_order" }
+-- rodlab.sim's keys of method "bdf", passed on as they are
+local SIM = rodlab.params("sim")
+local BDF_ONLY = {}
+for _, e in ipairs(SIM) do
+  if e.method == "bdf" then
+    BDF_ONLY[#BDF_ONLY + 1] = e.key
+    KEYS[e.key] = e.type == "name" and "string" or e.type
+  end
+end
 
 local function describe(v)
   return type(v) == "string" and "'" .. v .. "'" or tostring(v)
@@ -208,8 +215,8 @@ end
 -- fraction of the samples that the steady values average over), output (an
 -- .h5 path or ""), and the stepping: method = "euler" (the default) with dt,
 -- sample (steps between samples) or sample_t (s, a multiple of dt) and every
--- (steps between records) or every_t (s); or method = "bdf" with rtol, atol,
--- dt_max, max_order (rodlab.sim's) and sample_t: its samples are the states
+-- (steps between records) or every_t (s); or method = "bdf" with rodlab.sim's
+-- bdf keys (rtol, atol, dt_max, dt_init, max_order, linsol) and sample_t: its samples are the states
 -- interpolated at the multiples of sample_t, which the run records (to
 -- output, or to a temporary file) and reads back.
 -- Returns { t, tip = {distances}, X = {tip positions}, torque, rate, power
@@ -234,7 +241,10 @@ function whirling.run(P)
   local rod = build_rod(P)
   local so = { rods = { rod }, mu = P.mu, eps = P.eps, dt = P.dt }
   if bdf then
-    so.method, so.rtol, so.atol, so.dt_max, so.max_order = "bdf", P.rtol, P.atol, P.dt_max, P.max_order
+    so.method = "bdf"
+    for _, k in ipairs(BDF_ONLY) do
+      if P[k] ~= 0 then so[k] = P[k] end -- 0: dt_max's and dt_init's none
+    end
   end
   local sim = rodlab.sim(so)
   local R = { t = {}, tip = {}, X = {}, torque = {}, rate = {}, power = {} }
@@ -308,19 +318,20 @@ end
 
 -- The scenario parameters of the stepping, with their defaults: read them
 -- all with rodlab.arg, then whirling.stepping picks what whirling.run gets.
-whirling.STEPPING = { method = "euler", dt = 1e-7, sample = 5000, sample_t = 5e-4, rtol = 1e-6, atol = 0,
-                      dt_max = 0, max_order = 5 }
+-- (bdf's are rodlab.sim's own; dt_max and dt_init 0: none)
+whirling.STEPPING = { method = "euler", dt = 1e-7, sample = 5000, sample_t = 5e-4 }
+for _, k in ipairs(BDF_ONLY) do whirling.STEPPING[k] = SIM[k].default end
 
 -- The stepping keys of whirling.run from a scenario's parameters P: the
--- method's own (Euler: dt and sample, or sample_t if given; bdf: sample_t,
--- rtol, atol, max_order and dt_max if > 0) and any other given on the
+-- method's own (Euler: dt and sample, or sample_t if given; bdf: sample_t
+-- and rodlab.sim's bdf keys but a dt_max or dt_init of 0) and any other given on the
 -- command line (given = rodlab.args()), which whirling.run then refuses
 -- with its key and value (rtol under Euler, dt under bdf).
 function whirling.stepping(P, given)
   local use = { method = true }
   if P.method == "bdf" then
-    for _, k in ipairs { "sample_t", "rtol", "atol", "max_order" } do use[k] = true end
-    use.dt_max = P.dt_max > 0
+    use.sample_t = true
+    for _, k in ipairs(BDF_ONLY) do use[k] = P[k] ~= 0 end
   else
     use.dt = true
     if given.sample_t ~= nil then use.sample_t = true else use.sample = true end

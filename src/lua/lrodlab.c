@@ -724,6 +724,7 @@ int luaopen_rodlab(lua_State *L) {
   rl_lua_open_mpi(L);
   rl_lua_open_table(L);
   rl_lua_open_stokes(L);
+  rl_lua_open_params(L);
   return 1;
 }
 

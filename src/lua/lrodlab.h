@@ -66,6 +66,21 @@ void rl_lua_open_units(lua_State *L);
 void rl_lua_open_mpi(lua_State *L);   /* rodlab.mpi, rodlab.sweep */
 void rl_lua_open_table(lua_State *L); /* rodlab.write_table */
 void rl_lua_open_stokes(lua_State *L); /* rodlab.stokes_at */
+void rl_lua_open_params(lua_State *L); /* rodlab.params */
+
+/* Read the keys of a parameter set (step/params.h) present in the option
+   table at idx into values, for the method given: types here, ranges by the
+   table; a key of another method or a missing required key is an error.
+   Keys not in the set are left to rl_opt_check. */
+struct rl_param_set;
+void rl_lua_read_params(lua_State *L, int idx, const char *fn, const struct rl_param_set *set,
+                        void *values, int method);
+/* The value of p in values: a number, an integer, or a name as its string. */
+struct rl_param;
+void rl_lua_push_param(lua_State *L, const struct rl_param *p, const void *values);
+/* rl_opt_check with the set's keys and the binding's own extra ones. */
+void rl_lua_check_param_keys(lua_State *L, int idx, const char *fn,
+                             const struct rl_param_set *set, const char *const extra[]);
 
 /* Hands the sim's Stokes sums to the MPI ranks (kernel/stokes_dist.h) if
    want is 1, or if want is -1 and rodlab.mpi.distribute says so; returns

@@ -10,6 +10,7 @@
 
 #include "io/h5out.h"
 #include "lua/lrodlab.h"
+#include "step/params.h"
 #include "step/run.h"
 #include "util/mpi.h"
 #include "util/pool.h"
@@ -88,42 +89,9 @@ static void settle(lua_State *L, lsim *s) {
   if (s->state == IDLE && s->close_pending) sim_free(L, s, 1);
 }
 
-static const char *const sim_keys[] = {"rods", "mu", "eps", "dt", "threads", "method", "rtol",
-                                       "atol", "dt_max", "dt_init", "max_order", "contact", "units",
-                                       "torque", "warnings", "distribute", NULL};
-static const char *const contact_keys[] = {"distance", "stiffness", NULL};
-
-/* The integrator's keys: dt for euler; rtol, atol, dt_max, dt_init, max_order for bdf. */
-static void method_params(lua_State *L, const char *fn, rl_sim_params *p) {
-  static const char *const bdf_only[] = {"rtol", "atol", "dt_max", "dt_init", "max_order"};
-  const char *method = rl_opt_string(L, 1, fn, "method", "euler", 0);
-  if (strcmp(method, "euler") == 0) {
-    p->method = RL_EULER;
-    for (int i = 0; i < 5; i++)
-      if (rl_opt_has(L, 1, bdf_only[i]))
-        luaL_error(L, "%s: '%s' is an option of method = \"bdf\"; method \"euler\" steps by "
-                   "'dt'", fn, bdf_only[i]);
-    p->dt = rl_opt_number(L, 1, fn, "dt", 0, 1);
-  } else if (strcmp(method, "bdf") == 0) {
-    p->method = RL_BDF;
-    if (rl_opt_has(L, 1, "dt"))
-      luaL_error(L, "%s: 'dt' is the step of method \"euler\"; method \"bdf\" chooses its "
-                 "steps from 'rtol' and 'atol' (bounded by 'dt_max')", fn);
-    p->rtol = rl_opt_number(L, 1, fn, "rtol", 1e-6, 0);
-    p->atol = rl_opt_number(L, 1, fn, "atol", 0, 0);
-    p->dt_max = rl_opt_number(L, 1, fn, "dt_max", 0, 0);
-    p->dt_init = rl_opt_number(L, 1, fn, "dt_init", 0, 0);
-    p->max_order = (int)rl_opt_range(L, 1, fn, "max_order", 5, 0, 1, 5);
-    if (!(p->rtol > 0))
-      luaL_error(L, "%s: 'rtol' must be in (0, 1), got %f", fn, (lua_Number)p->rtol);
-    if (rl_opt_has(L, 1, "dt_max") && !(p->dt_max > 0))
-      luaL_error(L, "%s: 'dt_max' must be a positive time, got %f", fn, (lua_Number)p->dt_max);
-    if (rl_opt_has(L, 1, "dt_init") && !(p->dt_init > 0))
-      luaL_error(L, "%s: 'dt_init' must be a positive time, got %f", fn, (lua_Number)p->dt_init);
-  } else {
-    luaL_error(L, "%s: 'method' must be \"euler\" or \"bdf\", got '%s'", fn, method);
-  }
-}
+/* rodlab.sim's keys beside its parameter set's (step/params.h). */
+static const char *const sim_keys[] = {"rods", "threads", "contact", "warnings", "distribute",
+                                       NULL};
 
 /* contact = { distance = d, stiffness = k } of the options at 1, or none. */
 static rl_contact read_contact(lua_State *L, const char *fn) {
@@ -131,9 +99,8 @@ static rl_contact read_contact(lua_State *L, const char *fn) {
   lua_pushliteral(L, "contact");
   int t = lua_rawget(L, 1);
   if (t == LUA_TTABLE) {
-    rl_opt_check(L, -1, "rodlab.sim contact", contact_keys);
-    c.distance = rl_opt_number(L, -1, "rodlab.sim contact", "distance", 0, 1);
-    c.stiffness = rl_opt_number(L, -1, "rodlab.sim contact", "stiffness", 0, 1);
+    rl_lua_check_param_keys(L, -1, "rodlab.sim contact", &rl_contact_param_set, NULL);
+    rl_lua_read_params(L, -1, "rodlab.sim contact", &rl_contact_param_set, &c, 0);
   } else if (t != LUA_TNIL) {
     char val[80];
     luaL_error(L, "%s: 'contact' must be { distance = d, stiffness = k }, got %s", fn,
@@ -157,21 +124,18 @@ static void collect_warning(void *ctx, const char *msg) {
                distribute =] } */
 static int l_sim(lua_State *L) {
   const char *fn = "rodlab.sim";
-  rl_opt_check(L, 1, fn, sim_keys);
-  rl_sim_params p = {0};
-  p.mu = rl_opt_number(L, 1, fn, "mu", 0, 1);
-  p.eps = rl_opt_number(L, 1, fn, "eps", 0, 1);
-  method_params(L, fn, &p);
+  rl_lua_check_param_keys(L, 1, fn, &rl_sim_param_set, sim_keys);
+  rl_sim_params p;
+  rl_param_defaults(&rl_sim_param_set, &p);
+  /* the method first: it decides which of the other keys belong */
+  lua_pushliteral(L, "method");
+  if (lua_rawget(L, 1) != LUA_TNIL)
+    rl_lua_read_params(L, 1, fn, &(rl_param_set){"sim", rl_param_find(&rl_sim_param_set,
+                                                 "method"), 1}, &p, 0);
+  lua_pop(L, 1);
+  rl_lua_read_params(L, 1, fn, &rl_sim_param_set, &p, (int)p.method);
   int threads = (int)rl_opt_range(L, 1, fn, "threads", 1, 0, 1, RL_POOL_MAX_THREADS);
-  rl_contact contact = read_contact(L, fn);
-  rl_units units;
-  rl_err uerr;
-  if (rl_units_lookup(rl_opt_string(L, 1, fn, "units", "thesis", 0), &units, &uerr))
-    return rl_lua_error(L, fn, &uerr);
-  const char *torque = rl_opt_string(L, 1, fn, "torque", "thesis", 0);
-  if (strcmp(torque, "thesis") != 0 && strcmp(torque, "variational") != 0)
-    return luaL_error(L, "%s: 'torque' must be \"thesis\" or \"variational\", got '%s'", fn,
-                      torque);
+  p.contact = read_contact(L, fn);
   int warn = rl_opt_boolean(L, 1, fn, "warnings", 1);
   int distribute = rl_opt_has(L, 1, "distribute") ? rl_opt_boolean(L, 1, fn, "distribute", 0) : -1;
   lua_pushliteral(L, "rods");
@@ -203,7 +167,6 @@ static int l_sim(lua_State *L) {
   s->sim = rl_sim_new(&p, list, nr, &err);
   if (!s->sim) return rl_lua_error(L, fn, &err);
   int rc = rl_sim_set_threads(s->sim, threads, &err);
-  if (rc == RL_OK) rc = rl_sim_set_contact(s->sim, &contact, &err);
   for (size_t i = 0; rc == RL_OK && i < nr; i++) {
     lua_rawgeti(L, rods, (lua_Integer)i + 1);
     rc = rl_sim_set_loads(s->sim, ((rl_lrod *)lua_touserdata(L, -1))->loads, &err);
@@ -221,8 +184,6 @@ static int l_sim(lua_State *L) {
     ((rl_lrod *)lua_touserdata(L, -1))->nsims++;
     lua_pop(L, 1);
   }
-  rl_sim_set_units(s->sim, units);
-  rl_sim_set_torque(s->sim, torque[0] == 'v' ? RL_TORQUE_VARIATIONAL : RL_TORQUE_THESIS);
   lua_newtable(L); /* the warnings, kept for sim:warnings() */
   rl_sim_regime(s->sim, collect_warning, L);
   if (warn) {
@@ -774,51 +735,26 @@ static int s_tostring(lua_State *L) {
   return 1;
 }
 
-/* sim.t, sim.steps, sim.mu, sim.eps, sim.dt (nil for bdf), sim.method, sim.rtol,
-   sim.atol (nil for euler), sim.units, sim.torque, sim.ranks; anything else from the
-   methods */
+/* sim.t, sim.steps, sim.ranks, and each key of the sim's parameter
+   set (sim.mu, sim.method, sim.rtol, ...; nil for a key of another method);
+   anything else from the methods */
 static int s_index(lua_State *L) {
   lsim *s = luaL_checkudata(L, 1, RL_SIM_MT);
   const char *k = luaL_checkstring(L, 2);
   if (s->sim) {
     rl_sim_params p = rl_sim_params_get(s->sim);
+    const rl_param *def = rl_param_find(&rl_sim_param_set, k);
+    if (def) {
+      if (rl_param_applies(def, (int)p.method)) rl_lua_push_param(L, def, &p);
+      else lua_pushnil(L);
+      return 1;
+    }
     if (strcmp(k, "t") == 0) {
       lua_pushnumber(L, rl_sim_time(s->sim));
       return 1;
     }
     if (strcmp(k, "steps") == 0) {
       lua_pushinteger(L, rl_sim_steps(s->sim));
-      return 1;
-    }
-    if (strcmp(k, "mu") == 0) {
-      lua_pushnumber(L, p.mu);
-      return 1;
-    }
-    if (strcmp(k, "eps") == 0) {
-      lua_pushnumber(L, p.eps);
-      return 1;
-    }
-    const int bdf = p.method == RL_BDF;
-    if (strcmp(k, "dt") == 0) {
-      if (bdf) lua_pushnil(L);
-      else lua_pushnumber(L, p.dt);
-      return 1;
-    }
-    if (strcmp(k, "method") == 0) {
-      lua_pushstring(L, rl_method_name(p.method));
-      return 1;
-    }
-    if (strcmp(k, "rtol") == 0 || strcmp(k, "atol") == 0) {
-      if (bdf) lua_pushnumber(L, k[0] == 'r' ? p.rtol : p.atol);
-      else lua_pushnil(L);
-      return 1;
-    }
-    if (strcmp(k, "units") == 0) {
-      lua_pushstring(L, rl_units_name(rl_sim_units(s->sim)));
-      return 1;
-    }
-    if (strcmp(k, "torque") == 0) {
-      lua_pushstring(L, rl_sim_torque(s->sim) == RL_TORQUE_VARIATIONAL ? "variational" : "thesis");
       return 1;
     }
     if (strcmp(k, "ranks") == 0) {

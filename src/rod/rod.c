@@ -29,6 +29,8 @@ struct rl_rod {
 };
 
 
+const char *const rl_torque_names[] = {"thesis", "variational", NULL};
+
 static rl_rod *rod_alloc(size_t n, double ds, rl_err *err) {
   if (n < 2 || n > RL_ROD_NMAX) {
     rl_err_set(err, RL_EINVAL, "'n' must be at least 2 nodes%s, got %zu",

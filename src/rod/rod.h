@@ -110,6 +110,7 @@ int rl_rod_forces(rl_rod *rod, double t, double *g, double *m, rl_energy *e, rl_
    world rotations of the node frames, so that the power balance
    dE/dt = -sum(g.u + m.w) holds to round-off for a constant Omega. */
 typedef enum rl_torque { RL_TORQUE_THESIS, RL_TORQUE_VARIATIONAL } rl_torque;
+extern const char *const rl_torque_names[]; /* "thesis", "variational", NULL */
 /* rl_rod_forces with the torque of choice; g and the energy are the same. */
 int rl_rod_forces_torque(rl_rod *rod, double t, rl_torque torque, double *g, double *m,
                          rl_energy *e, rl_err *err);

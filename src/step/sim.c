@@ -13,12 +13,13 @@
 
 #include "kernel/mobility.h"
 #include "kernel/stokes.h"
+#include "step/params.h"
 #include "step/clamp.h"
 #include "step/contact.h"
 #include "step/sim_impl.h"
 #include "util/vec3.h"
 
-const char *rl_method_name(rl_method m) { return m == RL_BDF ? "bdf" : "euler"; }
+const char *rl_method_name(rl_method m) { return rl_method_names[m == RL_BDF]; }
 
 /* Every position and frame entry of the rod finite: where it is not, says which. */
 static int rod_finite(const rl_rod *rod, size_t i, rl_err *err) {
@@ -36,33 +37,16 @@ static int rod_finite(const rl_rod *rod, size_t i, rl_err *err) {
   return RL_OK;
 }
 
+/* The sim's parameters by their table (step/params.h), bdf's zeros made its
+   defaults, contact by its own. */
 static int check_params(rl_sim_params *p, rl_err *err) {
-  if (!(p->mu > 0) || !isfinite(p->mu))
-    return rl_err_set(err, RL_EINVAL, "'mu' must be a positive viscosity, got %g", p->mu);
-  if (!(p->eps > 0) || !isfinite(p->eps))
-    return rl_err_set(err, RL_EINVAL, "'eps' must be a positive blob radius, got %g", p->eps);
-  if (p->method == RL_EULER) {
-    if (!(p->dt > 0) || !isfinite(p->dt))
-      return rl_err_set(err, RL_EINVAL, "'dt' must be a positive time step, got %g", p->dt);
-    return RL_OK;
-  }
-  if (p->method != RL_BDF) return rl_err_set(err, RL_EINVAL, "unknown method %d", p->method);
-  if (p->dt != 0)
-    return rl_err_set(err, RL_EINVAL, "'dt' = %g is the step of method \"euler\"; \"bdf\" "
-                      "chooses its steps from 'rtol' and 'atol' (bounded by 'dt_max')", p->dt);
-  if (p->rtol == 0) p->rtol = 1e-6;
-  if (!(p->rtol > 0) || !(p->rtol < 1))
-    return rl_err_set(err, RL_EINVAL, "'rtol' must be in (0, 1), got %g", p->rtol);
-  if (!(p->atol >= 0) || !isfinite(p->atol))
-    return rl_err_set(err, RL_EINVAL, "'atol' must be a finite number >= 0, got %g", p->atol);
-  if (!(p->dt_max >= 0) || !isfinite(p->dt_max))
-    return rl_err_set(err, RL_EINVAL, "'dt_max' must be a positive time, got %g", p->dt_max);
-  if (!(p->dt_init >= 0) || !isfinite(p->dt_init))
-    return rl_err_set(err, RL_EINVAL, "'dt_init' must be a positive time, got %g", p->dt_init);
-  if (p->max_order == 0) p->max_order = 5;
-  if (p->max_order < 1 || p->max_order > 5)
-    return rl_err_set(err, RL_EINVAL, "'max_order' must be in 1..5, got %d", p->max_order);
-  return RL_OK;
+  if (p->method != RL_EULER && p->method != RL_BDF)
+    return rl_err_set(err, RL_EINVAL, "unknown method %d", (int)p->method);
+  rl_param_fill_zeros(&rl_sim_param_set, p, (int)p->method);
+  int rc = rl_param_check(&rl_sim_param_set, p, (int)p->method, err);
+  if (rc == RL_OK && (rc = rl_param_check(&rl_contact_param_set, &p->contact, 0, err)))
+    rl_err_wrap(err, "contact");
+  return rc;
 }
 
 rl_sim *rl_sim_new(const rl_sim_params *params, rl_rod *const *rods, size_t nrods,
@@ -274,8 +258,8 @@ static int add_outside_loads(rl_sim *sim, double t, rl_err *err) {
     sim->loads_version[i] = rl_loads_version(sim->loads[i]);
   }
   sim->work.contact_energy =
-      sim->contact.distance > 0
-          ? rl_contact_add(&sim->contact, sim->rods, sim->nrods, sim->offset, sim->g)
+      sim->p.contact.distance > 0
+          ? rl_contact_add(&sim->p.contact, sim->rods, sim->nrods, sim->offset, sim->g)
           : 0;
   return rc;
 }
@@ -307,7 +291,7 @@ static int compute_forces(rl_sim *sim, double t, rl_err *err) {
   sim->forces_valid = sim->flow_valid = sim->parts_valid = 0;
   for (size_t i = 0; i < sim->nrods; i++) {
     size_t o = 3 * sim->offset[i];
-    if (rl_rod_forces_torque(sim->rods[i], t, sim->torque, sim->g + o, sim->m + o,
+    if (rl_rod_forces_torque(sim->rods[i], t, sim->p.torque, sim->g + o, sim->m + o,
                              &sim->energy[i], err))
       return rl_err_wrap(err, "Omega(s,t) of rod %zu failed at step %ld (t = %.9g s)", i + 1,
                          sim->steps, t);
@@ -384,15 +368,15 @@ const double *rl_sim_angular_velocities(rl_sim *sim, rl_err *err) {
 
 /* ---------- what drives the flow (docs/PHYSICS.md) ---------- */
 
-void rl_sim_set_units(rl_sim *sim, rl_units units) { sim->units = units; }
-rl_units rl_sim_units(const rl_sim *sim) { return sim->units; }
+void rl_sim_set_units(rl_sim *sim, rl_units units) { sim->p.units = units; }
+rl_units rl_sim_units(const rl_sim *sim) { return sim->p.units; }
 
 void rl_sim_set_torque(rl_sim *sim, rl_torque torque) {
-  sim->torque = torque;
+  sim->p.torque = torque;
   sim->forces_valid = sim->flow_valid = sim->parts_valid = 0;
 }
 
-rl_torque rl_sim_torque(const rl_sim *sim) { return sim->torque; }
+rl_torque rl_sim_torque(const rl_sim *sim) { return sim->p.torque; }
 
 const double *rl_sim_forces(rl_sim *sim, rl_err *err) {
   return compute_forces(sim, sim->t, err) ? NULL : sim->g;
@@ -481,21 +465,21 @@ static int warn(rl_warn_fn fn, void *ctx, const char *fmt, ...) {
 int rl_sim_regime(const rl_sim *sim, rl_warn_fn fn, void *ctx) {
   const rl_sim_params *p = &sim->p;
   int count = 0;
-  double water = rl_units_water(sim->units);
+  double water = rl_units_water(sim->p.units);
   if (p->mu < RL_REGIME_MU_LOW * water || p->mu > RL_REGIME_MU_HIGH * water)
     count += warn(fn, ctx, "mu = %g is %.3g times water's viscosity (%g %s) in the sim's units "
                   "'%s': a number meant for other units? (docs/PHYSICS.md, \"Units\")", p->mu,
-                  p->mu / water, water, rl_units_label(sim->units, RL_Q_VISCOSITY),
-                  rl_units_name(sim->units));
+                  p->mu / water, water, rl_units_label(sim->p.units, RL_Q_VISCOSITY),
+                  rl_units_name(sim->p.units));
   for (size_t i = 0; i < sim->nrods; i++) {
     const rl_rod *rod = sim->rods[i];
     double ratio = p->eps / rl_rod_ds(rod);
     rl_moduli md = rl_rod_moduli(rod);
-    if (sim->units != RL_UNITS_THESIS && md.a[0] == 3.5e-3 && md.b[0] == 0.8)
+    if (sim->p.units != RL_UNITS_THESIS && md.a[0] == 3.5e-3 && md.b[0] == 0.8)
       count += warn(fn, ctx, "rod %zu has the default moduli of thesis Table 4.2, which are in "
                     "the thesis' units (a = 3.5e-3 dag um^3 s^-2 = 35 pN um^2), but the sim's "
                     "units are '%s': set them with rod:moduli (docs/PHYSICS.md, \"Units\")",
-                    i + 1, rl_units_name(sim->units));
+                    i + 1, rl_units_name(sim->p.units));
     if (ratio > RL_REGIME_EPS_DS_HIGH)
       count += warn(fn, ctx, "rod %zu: eps/ds = %.3g > %g: the mobility has nearly immobile "
                     "modes shorter than eps (condition number above %.0e), so the late "
@@ -816,18 +800,14 @@ int rl_sim_set_loads(rl_sim *sim, rl_loads *loads, rl_err *err) {
 }
 
 int rl_sim_set_contact(rl_sim *sim, const rl_contact *c, rl_err *err) {
-  if (!(c->distance >= 0) || !isfinite(c->distance))
-    return rl_err_set(err, RL_EINVAL, "contact 'distance' must be a finite number >= 0, got %g",
-                      c->distance);
-  if (!(c->stiffness >= 0) || !isfinite(c->stiffness))
-    return rl_err_set(err, RL_EINVAL, "contact 'stiffness' must be a finite number >= 0, got %g",
-                      c->stiffness);
-  sim->contact = *c;
+  int rc = rl_param_check(&rl_contact_param_set, c, 0, err);
+  if (rc) return rl_err_wrap(err, "contact"), rc;
+  sim->p.contact = *c;
   sim->forces_valid = sim->flow_valid = 0;
   return RL_OK;
 }
 
-rl_contact rl_sim_contact(const rl_sim *sim) { return sim->contact; }
+rl_contact rl_sim_contact(const rl_sim *sim) { return sim->p.contact; }
 
 const rl_loads *rl_sim_loads(const rl_sim *sim, size_t rod) {
   return rod < sim->nrods ? sim->loads[rod] : NULL;
@@ -844,7 +824,7 @@ int rl_sim_has_outside(const rl_sim *sim) {
   for (size_t i = 0; i < sim->nrods; i++)
     if (sim->loads[i] && (rl_loads_count(sim->loads[i]) || rl_loads_nclamps(sim->loads[i])))
       return 1;
-  return sim->contact.distance > 0;
+  return sim->p.contact.distance > 0;
 }
 
 int rl_sim_reactions(rl_sim *sim, const rl_reaction **re, size_t *n, rl_err *err) {

@@ -49,7 +49,14 @@ typedef struct rl_sim_params {
   double rtol, atol, dt_max, dt_init;
   int max_order;
   rl_linsol linsol;
+  /* docs/PHYSICS.md: which point torque (rod.h), the unit system the numbers
+     are in (labels only), contact between nodes (M42; 0 = none) */
+  rl_torque torque;
+  rl_units units;
+  rl_contact contact;
 } rl_sim_params;
+/* Every key, default, range and method of these is in step/params.h's
+   rl_sim_param_set: the one home of the rules below. */
 
 /* Work done so far, over the sim's whole life. */
 typedef struct rl_sim_stats {

@@ -43,11 +43,8 @@ struct rl_sim {
   rl_clamp_ref *clamps;
   rl_reaction *reactions;
   size_t nclamps;
-  rl_contact contact;
   rl_sim_work work;             /* the powers of the current state, the work so far */
-  /* docs/PHYSICS.md: what the numbers are in, which torque, what drives u */
-  rl_units units;
-  rl_torque torque;
+  /* docs/PHYSICS.md: what drives u */
   double *parts;             /* 15 * nodes, once asked for: u and w of g alone, */
   int parts_valid;           /* of m alone, and 3 * nodes zeros */
   /* Euler */

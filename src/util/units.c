@@ -29,27 +29,27 @@ static const struct {
 };
 
 static const struct {
-  const char *name, *description;
+  const char *description;
   double kg; /* the mass unit; the length unit is 1 um, the time unit 1 s */
 } systems[RL_UNITS_COUNT] = {
-  [RL_UNITS_THESIS] = {"thesis",
-                       "decagram, um, s (the thesis' tables): force dag um s^-2 = 10 nN, "
+  [RL_UNITS_THESIS] = {"decagram, um, s (the thesis' tables): force dag um s^-2 = 10 nN, "
                        "energy dag um^2 s^-2 = 10 fJ (the thesis labels it fJ), viscosity "
                        "dag um^-1 s^-1 = 1e4 Pa s (water 8.9e-8), a in dag um^3 s^-2 = "
                        "1e4 pN um^2",
                        1e-2},
-  [RL_UNITS_PN] = {"pN-um-s",
-                   "pN, um, s: energy pN um = 1e-18 J, viscosity pN s um^-2 = Pa s "
+  [RL_UNITS_PN] = {"pN, um, s: energy pN um = 1e-18 J, viscosity pN s um^-2 = Pa s "
                    "(water 8.9e-4), a in pN um^2, b in pN, tether stiffness in pN/um",
                    1e-6},
 };
 
-const char *rl_units_name(rl_units u) { return systems[u].name; }
+const char *const rl_units_names[] = {"thesis", "pN-um-s", NULL};
+
+const char *rl_units_name(rl_units u) { return rl_units_names[u]; }
 const char *rl_units_description(rl_units u) { return systems[u].description; }
 
 int rl_units_lookup(const char *name, rl_units *u, rl_err *err) {
   for (int i = 0; i < RL_UNITS_COUNT; i++)
-    if (strcmp(name, systems[i].name) == 0) {
+    if (strcmp(name, rl_units_names[i]) == 0) {
       *u = (rl_units)i;
       return RL_OK;
     }

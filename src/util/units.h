@@ -32,6 +32,8 @@ typedef enum rl_quantity {
   RL_Q_COUNT
 } rl_quantity;
 
+/* The systems' names by rl_units, NULL-terminated. */
+extern const char *const rl_units_names[];
 /* "thesis" or "pN-um-s". */
 const char *rl_units_name(rl_units u);
 /* One line: the base units and what the derived ones are in SI. */

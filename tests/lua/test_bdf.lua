@@ -13,7 +13,7 @@ end
 -- options
 local rod = standard()
 err(function() rodlab.sim{ rods = { rod }, mu = 8.9e-8, eps = 0.5, method = "bdf", dt = 1e-7 } end,
-    "'dt' is the step of method \"euler\"")
+    "'dt' is an option of method = \"euler\"; method \"bdf\" chooses its steps")
 err(function() rodlab.sim{ rods = { rod }, mu = 8.9e-8, eps = 0.5, dt = 1e-7, rtol = 1e-6 } end,
     "'rtol' is an option of method = \"bdf\"")
 err(function() rodlab.sim{ rods = { rod }, mu = 8.9e-8, eps = 0.5, method = "rk4" } end,
