@@ -1,6 +1,7 @@
 /*
-** rodlab.sim: rods in one Stokes flow, stepped by forward Euler; sim:run
-** parses its options and hands them to the C run loop (step/run.h).
+** rodlab.sim: rods in one Stokes flow, stepped by the integrator its method
+** names; the options are parsed by the sim's parameter table (step/params.h),
+** and sim:run hands its own to the C run loop (step/run.h).
 */
 #include <limits.h>
 #include <math.h>
