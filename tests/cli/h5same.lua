@@ -7,6 +7,11 @@ local count = 0
 local function bits(x) return string.pack("<d", x) end
 local function same(x, y, where)
   if type(x) ~= type(y) then error(where .. ": shapes differ", 0) end
+  if type(x) == "string" or x == nil then -- a string dataset's entries (nil: empty)
+    if x ~= y then error(string.format("%s: %q vs %q", where, x, y), 0) end
+    count = count + 1
+    return
+  end
   if type(x) == "number" then
     if bits(x) ~= bits(y) then error(string.format("%s: %a vs %a", where, x, y), 0) end
     count = count + 1
