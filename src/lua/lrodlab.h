@@ -1,7 +1,9 @@
 /*
-** The Lua 5.4 binding of rodlab: one file per object (lrod.c, lsim.c,
-** lwave.c, lh5.c), this header and lrodlab.c for the module and the shared
-** option-table checks.
+** The Lua 5.4 binding of rodlab: one file per object or module function
+** (lrod.c rods, lloads.c their loads, lsim.c sims, lwave.c the helical
+** wave, lstokes.c rodlab.stokes_at, lh5.c reading files back, ltable.c
+** rodlab.write_table, lunits.c rodlab.units, lmpi.c rodlab.mpi), this
+** header and lrodlab.c for the module and the shared option-table checks.
 */
 #ifndef RL_LRODLAB_H
 #define RL_LRODLAB_H
