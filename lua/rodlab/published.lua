@@ -1,8 +1,8 @@
 -- Every number the thesis prints that rodlab compares its runs with, and
--- where it is printed. The thesis is ../shared/seed/000_a7b65aebc525cbbc.txt
--- (../shared/spec/thesis-simulations.md lists the same values); its text
--- has no page numbers, so `where` names the table, or the figure whose
--- discussion in the text states the value. Data only: the scenarios take
+-- where it is printed. The thesis is the master's thesis "Study of whirling
+-- instability" (Chapter 4, its simulations); cited without page numbers,
+-- `where` names the table, or the section and the figure whose discussion
+-- in the text states the value. Data only: the scenarios take
 -- their targets from here and the report its comparisons, so each number
 -- has this one home. Units: the thesis' (decagram, um, s): energies in
 -- dag um^2 s^-2 = 10 fJ, which the thesis labels fJ (quoted as it prints them).
