@@ -5,7 +5,7 @@
 -- 5406 steps = completed steps + 1).
 -- Parameters (Tables 4.1, 4.2): n = 100 nodes, ds = 0.1 um, dt = 1e-7 s,
 -- eps = 0.5 um, a1 = a2 = a3 = 3.5e-3 dag um^3 s^-2, b1 = b2 = b3 = 0.8 dag um s^-2, free
--- ends; mu = 8.9e-8 dag um^-1 s^-1 (reading 1 of thesis-simulations.md: the
+-- ends; mu = 8.9e-8 dag um^-1 s^-1 (Reading 1 of docs/REPRODUCTION.md: the
 -- printed 8.9e-7 gives ten times the thesis' step counts).
 -- Writes out= (default default.h5, every 100 steps; out="" for none).
 --   rodlab run scenarios/default.lua out=relax.h5 stop=1e-4

@@ -9,7 +9,7 @@ local published = require("rodlab.published")
 
 local thesis = {}
 
--- Tables 4.1, 4.2, 4.9. mu = 8.9e-8: see thesis-simulations.md, reading 1.
+-- Tables 4.1, 4.2, 4.9. mu = 8.9e-8: see docs/REPRODUCTION.md, Reading 1.
 -- method=bdf rtol=... on the command line runs a scenario with the
 -- error-controlled integrator instead of forward Euler at dt; the
 -- environment's RODLAB_METHOD and RODLAB_RTOL set the defaults, so that

@@ -1,7 +1,7 @@
 -- Thesis end of Section 4.2.2, Fig. 4.12-4.13: a straight rod (Eq. 4.1) with
 -- curvature only, Omega = (kappa1, 0, 0) um^-1, kappa1 in 5, 10, 15, 30, 45.
 -- The text says tethered, the caption free: both are run (ends=free,tethered;
--- the tether under reading (b) of thesis-simulations.md, mu = 8.9e-8
+-- the tether under reading (b) of docs/REPRODUCTION.md, Reading 2, mu = 8.9e-8
 -- dag um^-1 s^-1 with S ds = 5 dag s^-2; the free rod at mu = 8.9e-8, reading 1).
 -- Reported: the minimum distance between nodes at least `gap` = 10 apart
 -- (1 um of arc) at t_end, and whether it falls below contact = 0.1 um

@@ -8,7 +8,7 @@
 -- Other parameters (Tables 4.1, 4.2): M = n = 100 nodes, ds = 0.1 um,
 -- dt = 1e-7 s, eps = 0.5 um, a3 = 3.5e-3 dag um^3 s^-2, b1 = b2 = b3 = 0.8
 -- dag um s^-2, free ends. Viscosity mu = 8.9e-8 dag um^-1 s^-1 (reading 1
--- of thesis-simulations.md: Table 4.1 prints 8.9e-7, which makes every time
+-- of docs/REPRODUCTION.md: Table 4.1 prints 8.9e-7, which makes every time
 -- ten times longer; 8.9e-8 reproduces the step counts).
 --
 -- A sweep (rodlab.sweep, docs/cli.md "Sweeps") over a = a1 = a2 in units of

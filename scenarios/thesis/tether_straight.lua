@@ -9,7 +9,7 @@
 -- Parameters: n = 150 nodes (n=250 for Fig. 4.10), ds = 0.1 um, dt = 1e-7 s,
 -- eps = 0.5 um, a = 3.5e-3 dag um^3 s^-2, b = 0.8 dag um s^-2, t_end = 0.01 s, samples and
 -- output every 1000 steps; the buckle is located at the curvature maximum
--- outside the last trim = 5 nodes (the free end's boundary layer). Reading 2 of thesis-simulations.md: both stable
+-- outside the last trim = 5 nodes (the free end's boundary layer). Reading 2 of docs/REPRODUCTION.md: both stable
 -- readings are run (readings=a,b): (a) mu = 8.9e-7 dag um^-1 s^-1, S = 50
 -- dag s^-2 as printed; (b) mu = 8.9e-8, S ds = 5 dag s^-2 (tether in the force density).
 -- S = 50 at mu = 8.9e-8 is unstable for forward Euler (see model.md): reading

@@ -1,6 +1,6 @@
 #!/bin/bash
 # A clone is all there is: no file of the project cites or reads the
-# session folder ../shared (the thesis is cited by its title, section and
+# session folder ../shared or its thesis-simulations.md (the thesis is cited by its title, section and
 # table numbers; data it gives is copied into the project). $2 is the
 # source directory.
 source "$(dirname "$0")/harness.bash"
@@ -9,7 +9,7 @@ self=tests/cli/$(basename "$0")
 
 # refs DIR: the lines under DIR's project files that name ../shared.
 refs() {
-  (cd "$1" && grep -rnIs --exclude-dir=.git -e '\.\./shared' -- src lua scenarios tools docs tests \
+  (cd "$1" && grep -rnIs --exclude-dir=.git -e '\.\./shared' -e 'thesis-simulations\.md' -- src lua scenarios tools docs tests \
      bench cmake README.md CMakeLists.txt) | grep -v "^$self:"
 }
 
