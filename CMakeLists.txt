@@ -8,7 +8,10 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(RL_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+# Portable by default: the Stokes sums choose AVX-512, AVX2 + FMA or plain C
+# at run time (src/kernel/stokes_fast.c), so a binary runs on every node of
+# a cluster. -march=native binaries can die with SIGILL on another CPU.
+option(RL_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
 option(RL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RL_MPI "Build with MPI: sweeps over ranks, Stokes sums distributed over ranks" OFF)
 

@@ -21,39 +21,24 @@
 #include <stdlib.h>
 #include <string.h>
 
-#if defined(__AVX512F__)
+#if defined(__x86_64__)
 #include <immintrin.h>
-#define VL 8
-typedef __m512d vd;
-static inline vd vset(double a) { return _mm512_set1_pd(a); }
-static inline vd vload(const double *p) { return _mm512_load_pd(p); }
-static inline void vstore(double *p, vd a) { _mm512_store_pd(p, a); }
-static inline vd vadd(vd a, vd b) { return _mm512_add_pd(a, b); }
-static inline vd vsub(vd a, vd b) { return _mm512_sub_pd(a, b); }
-static inline vd vmul(vd a, vd b) { return _mm512_mul_pd(a, b); }
-static inline vd vdiv(vd a, vd b) { return _mm512_div_pd(a, b); }
-static inline vd vsqrt(vd a) { return _mm512_sqrt_pd(a); }
-static inline vd vfma(vd a, vd b, vd c) { return _mm512_fmadd_pd(a, b, c); }  /* a b + c */
-static inline vd vfnma(vd a, vd b, vd c) { return _mm512_fnmadd_pd(a, b, c); } /* c - a b */
-static inline vd vfms(vd a, vd b, vd c) { return _mm512_fmsub_pd(a, b, c); }  /* a b - c */
-static inline double vsum(vd a) { return _mm512_reduce_add_pd(a); }
-#else
-#include <math.h>
-#define VL 1
-typedef double vd;
-static inline vd vset(double a) { return a; }
-static inline vd vload(const double *p) { return *p; }
-static inline void vstore(double *p, vd a) { *p = a; }
-static inline vd vadd(vd a, vd b) { return a + b; }
-static inline vd vsub(vd a, vd b) { return a - b; }
-static inline vd vmul(vd a, vd b) { return a * b; }
-static inline vd vdiv(vd a, vd b) { return a / b; }
-static inline vd vsqrt(vd a) { return sqrt(a); }
-static inline vd vfma(vd a, vd b, vd c) { return a * b + c; }
-static inline vd vfnma(vd a, vd b, vd c) { return c - a * b; }
-static inline vd vfms(vd a, vd b, vd c) { return a * b - c; }
-static inline double vsum(vd a) { return a; }
 #endif
+#include <math.h>
+
+/*
+** The sums run on vectors of VL = 8 doubles on every machine, so that the
+** blocks, the order of every sum and the split over MPI ranks, and with
+** them every bit of u and w, do not depend on the CPU. The row kernel
+** (stokes_row.h) is compiled three times: with AVX-512, with AVX2 + FMA
+** (two halves of four) and in plain C (GCC's vector extension), and
+** run_row takes the first this CPU runs: a binary built on one node runs
+** on any other (no -march=native, RL_NATIVE). Every lane is one IEEE
+** operation (fma one rounding, as the hardware's) and vsum adds in
+** _mm512_reduce_add_pd's order, so all three give the same bits. Without
+** FMA in hardware fma() is libm's, exact but slow.
+*/
+#define VL 8
 
 #define RL_8PI (8.0 * RL_PI)
 #define ALIGN 64
@@ -102,89 +87,154 @@ struct rl_stokes {
   alignas(ALIGN) atomic_size_t rows_done;
 };
 
-/* The radial kernels (docs/model.md M11-M15), prescaled: H1, H2, D1/4, D2/4, and r Q/2. */
-typedef struct kern {
-  vd h1, h2, d1q, d2q, qx, qy, qz;
-} kern;
 
-static inline kern kernels(vd rx, vd ry, vd rz, vd r2, double e2s) {
-  kern k;
-  vd R2 = vadd(r2, vset(e2s));
-  vd R = vsqrt(R2);
-  vd R4 = vmul(R2, R2);
-  vd c7 = vdiv(vset(1.0 / RL_8PI), vmul(vmul(R4, R2), R));  /* 1/(8 pi R^7) */
-  vd c5 = vmul(c7, R2), c3 = vmul(c5, R2);
-  k.h2 = c3;                                                 /* H2 */
-  k.h1 = vmul(vadd(r2, vset(2.0 * e2s)), c3);                /* H1 */
-  vd qh = vmul(vadd(r2, vset(2.5 * e2s)), c5);               /* Q/2 */
-  /* D1/4 = (10 e^4 - 7 e^2 r^2 - 2 r^4)/(4 8pi R^7) */
-  k.d1q = vmul(vfma(vfnma(vset(0.5), r2, vset(-1.75 * e2s)), r2,
-                    vset(2.5 * e2s * e2s)), c7);
-  k.d2q = vmul(vfma(vset(1.5), r2, vset(5.25 * e2s)), c7);  /* D2/4 */
-  k.qx = vmul(rx, qh);
-  k.qy = vmul(ry, qh);
-  k.qz = vmul(rz, qh);
-  return k;
+#if defined(__x86_64__)
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+#define vd __m512d
+#define vset _mm512_set1_pd
+#define vload _mm512_load_pd
+#define vstore _mm512_store_pd
+#define vadd _mm512_add_pd
+#define vsub _mm512_sub_pd
+#define vmul _mm512_mul_pd
+#define vdiv _mm512_div_pd
+#define vsqrt _mm512_sqrt_pd
+#define vfma _mm512_fmadd_pd   /* a b + c */
+#define vfnma _mm512_fnmadd_pd /* c - a b */
+#define vfms _mm512_fmsub_pd   /* a b - c */
+#define vsum _mm512_reduce_add_pd
+#define kern kern_avx512
+#define kernels kernels_avx512
+#define run_row run_row_avx512
+#include "kernel/stokes_row.h"
+#undef vd
+#undef vset
+#undef vload
+#undef vstore
+#undef vadd
+#undef vsub
+#undef vmul
+#undef vdiv
+#undef vsqrt
+#undef vfma
+#undef vfnma
+#undef vfms
+#undef vsum
+#undef kern
+#undef kernels
+#undef run_row
+#pragma GCC pop_options
+
+/* AVX2 + FMA: a vector is two halves of four, and vsum adds as AVX-512's. */
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+typedef struct { __m256d lo, hi; } vd2;
+#define VD2_OP(name, op)                                                 \
+  static inline vd2 name(vd2 a, vd2 b) {                                 \
+    return (vd2){ op(a.lo, b.lo), op(a.hi, b.hi) };                      \
+  }
+#define VD2_OP3(name, op)                                                \
+  static inline vd2 name(vd2 a, vd2 b, vd2 c) {                          \
+    return (vd2){ op(a.lo, b.lo, c.lo), op(a.hi, b.hi, c.hi) };          \
+  }
+static inline vd2 vset2(double a) { return (vd2){ _mm256_set1_pd(a), _mm256_set1_pd(a) }; }
+static inline vd2 vload2(const double *p) { return (vd2){ _mm256_load_pd(p), _mm256_load_pd(p + 4) }; }
+static inline void vstore2(double *p, vd2 a) { _mm256_store_pd(p, a.lo); _mm256_store_pd(p + 4, a.hi); }
+VD2_OP(vadd2, _mm256_add_pd)
+VD2_OP(vsub2, _mm256_sub_pd)
+VD2_OP(vmul2, _mm256_mul_pd)
+VD2_OP(vdiv2, _mm256_div_pd)
+static inline vd2 vsqrt2(vd2 a) { return (vd2){ _mm256_sqrt_pd(a.lo), _mm256_sqrt_pd(a.hi) }; }
+VD2_OP3(vfma2, _mm256_fmadd_pd)
+VD2_OP3(vfnma2, _mm256_fnmadd_pd)
+VD2_OP3(vfms2, _mm256_fmsub_pd)
+static inline double vsum2(vd2 a) {
+  const __m256d t = _mm256_add_pd(a.hi, a.lo);
+  const __m128d h = _mm_add_pd(_mm256_extractf128_pd(t, 1), _mm256_castpd256_pd128(t));
+  return h[0] + h[1];
 }
+#define vd vd2
+#define vset vset2
+#define vload vload2
+#define vstore vstore2
+#define vadd vadd2
+#define vsub vsub2
+#define vmul vmul2
+#define vdiv vdiv2
+#define vsqrt vsqrt2
+#define vfma vfma2
+#define vfnma vfnma2
+#define vfms vfms2
+#define vsum vsum2
+#define kern kern_avx2
+#define kernels kernels_avx2
+#define run_row run_row_avx2
+#include "kernel/stokes_row.h"
+#undef vd
+#undef vset
+#undef vload
+#undef vstore
+#undef vadd
+#undef vsub
+#undef vmul
+#undef vdiv
+#undef vsqrt
+#undef vfma
+#undef vfnma
+#undef vfms
+#undef vsum
+#undef kern
+#undef kernels
+#undef run_row
+#pragma GCC pop_options
+#endif
 
-/*
-** Add to a the terms a source (g, m) gives a target at r from it:
-**   u += g H1 + (g.r) r H2 + m x (r Q/2),  w += g x (r Q/2) + m D1/4 + (m.r) r D2/4.
-** FP, FN are vfma, vfnma; swapped, they flip the cross products: the same
-** pair seen from the other end, r -> -r.
-*/
-#define ADD_TERMS(a, gx, gy, gz, mx, my, mz, FP, FN)                          \
-  do {                                                                        \
-    vd t_ = vmul(vfma(gz, rz, vfma(gy, ry, vmul(gx, rx))), k.h2);             \
-    vd p_ = vmul(vfma(mz, rz, vfma(my, ry, vmul(mx, rx))), k.d2q);            \
-    a[UX] = FN(mz, k.qy, FP(my, k.qz, vfma(rx, t_, vfma(gx, k.h1, a[UX]))));  \
-    a[UY] = FN(mx, k.qz, FP(mz, k.qx, vfma(ry, t_, vfma(gy, k.h1, a[UY]))));  \
-    a[UZ] = FN(my, k.qx, FP(mx, k.qy, vfma(rz, t_, vfma(gz, k.h1, a[UZ]))));  \
-    a[WX] = vfma(rx, p_, vfma(mx, k.d1q, FN(gz, k.qy, FP(gy, k.qz, a[WX])))); \
-    a[WY] = vfma(ry, p_, vfma(my, k.d1q, FN(gx, k.qz, FP(gz, k.qx, a[WY])))); \
-    a[WZ] = vfma(rz, p_, vfma(mz, k.d1q, FN(gy, k.qx, FP(gx, k.qy, a[WZ])))); \
-  } while (0)
+#pragma GCC diagnostic ignored "-Wpsabi" /* vd is passed only to inlined helpers */
+typedef double vd __attribute__((vector_size(VL * sizeof(double))));
+static inline vd vset(double a) { return (vd){ a, a, a, a, a, a, a, a }; }
+static inline vd vload(const double *p) { vd a; memcpy(&a, p, sizeof a); return a; }
+static inline void vstore(double *p, vd a) { memcpy(p, &a, sizeof a); }
+static inline vd vadd(vd a, vd b) { return a + b; }
+static inline vd vsub(vd a, vd b) { return a - b; }
+static inline vd vmul(vd a, vd b) { return a * b; }
+static inline vd vdiv(vd a, vd b) { return a / b; }
+static inline vd vsqrt(vd a) {
+  for (int k = 0; k < VL; k++) a[k] = sqrt(a[k]);
+  return a;
+}
+static inline vd vfma(vd a, vd b, vd c) {
+  for (int k = 0; k < VL; k++) c[k] = fma(a[k], b[k], c[k]);
+  return c;
+}
+static inline vd vfnma(vd a, vd b, vd c) {
+  for (int k = 0; k < VL; k++) c[k] = fma(-a[k], b[k], c[k]);
+  return c;
+}
+static inline vd vfms(vd a, vd b, vd c) {
+  for (int k = 0; k < VL; k++) c[k] = fma(a[k], b[k], -c[k]);
+  return c;
+}
+static inline double vsum(vd a) {
+  const double t0 = a[4] + a[0], t1 = a[5] + a[1], t2 = a[6] + a[2], t3 = a[7] + a[3];
+  return (t2 + t0) + (t3 + t1);
+}
+#define run_row run_row_any
+#include "kernel/stokes_row.h"
+#undef run_row
 
-/* Row block I: targets i of the block against sources j from i's group on. */
 static void run_row(const rl_stokes *s, size_t I) {
-  const size_t cap = s->cap, npad = s->npad;
-  const double *f = s->soa;
-  const size_t i0 = I * s->bs, i1 = i0 + s->bs < s->n ? i0 + s->bs : s->n;
-  const double e2s = s->eps * s->eps;
-  double *p[NOUT];
-  for (int c = 0; c < NOUT; c++) {
-    p[c] = s->part + (I * NOUT + (size_t)c) * cap;
-    memset(p[c] + i0, 0, (npad - i0) * sizeof(double));
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx512f")) {
+    run_row_avx512(s, I);
+    return;
   }
-  for (size_t i = i0; i < i1; i++) {
-    const vd xi = vset(f[X * cap + i]), yi = vset(f[Y * cap + i]),
-             zi = vset(f[Z * cap + i]);
-    const vd gix = vset(f[GX * cap + i]), giy = vset(f[GY * cap + i]),
-             giz = vset(f[GZ * cap + i]);
-    const vd mix = vset(f[MX * cap + i]), miy = vset(f[MY * cap + i]),
-             miz = vset(f[MZ * cap + i]);
-    const size_t own = i / VL * VL; /* i's group */
-    vd a[NOUT];
-    for (int c = 0; c < NOUT; c++) a[c] = vset(0);
-    for (size_t j = own; j < npad; j += VL) {
-      vd rx = vsub(xi, vload(f + X * cap + j));
-      vd ry = vsub(yi, vload(f + Y * cap + j));
-      vd rz = vsub(zi, vload(f + Z * cap + j));
-      vd r2 = vfma(rz, rz, vfma(ry, ry, vmul(rx, rx)));
-      kern k = kernels(rx, ry, rz, r2, e2s);
-      vd gjx = vload(f + GX * cap + j), gjy = vload(f + GY * cap + j),
-         gjz = vload(f + GZ * cap + j);
-      vd mjx = vload(f + MX * cap + j), mjy = vload(f + MY * cap + j),
-         mjz = vload(f + MZ * cap + j);
-      ADD_TERMS(a, gjx, gjy, gjz, mjx, mjy, mjz, vfma, vfnma);
-      if (j == own) continue; /* i's own group: one-sided, each end in its turn */
-      vd b[NOUT];
-      for (int c = 0; c < NOUT; c++) b[c] = vload(p[c] + j);
-      ADD_TERMS(b, gix, giy, giz, mix, miy, miz, vfnma, vfma);
-      for (int c = 0; c < NOUT; c++) vstore(p[c] + j, b[c]);
-    }
-    for (int c = 0; c < NOUT; c++) p[c][i] += vsum(a[c]);
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    run_row_avx2(s, I);
+    return;
   }
+#endif
+  run_row_any(s, I);
 }
 
 /* Component c at node j of the rows I0 <= I < I1 added to sum, in I order:
