@@ -34,6 +34,9 @@ static inline double check_uniform(void) {
   return (double)(check_rng_state >> 11) / 4503599627370496.0 - 1.0;
 }
 
+/* Restarts the sequence of check_uniform from seed (nonzero). */
+static inline void check_seed(unsigned long long seed) { check_rng_state = seed; }
+
 static int check_report(const char *name) {
   printf("%s: %d passed, %d failed\n", name, check_passed, check_failed);
   return check_failed ? 1 : 0;

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "fixtures.h"
 #include "step/run.h"
 #include "step/sim.h"
 
@@ -312,14 +313,6 @@ static void test_waves(void) {
   rl_rod_free(rf);
 }
 
-static int failing_omega(void *ctx, size_t n, const double *s, double t, double *om,
-                         rl_err *err) {
-  int *calls = ctx;
-  for (size_t i = 0; i < 3 * n; i++) om[i] = 0;
-  return ++*calls > 20 ? rl_err_set(err, RL_ECALLBACK, "no Omega after %d calls", *calls - 1)
-                       : RL_OK;
-}
-
 /* Ctrl-C, a failing Omega, bad parameters, stats of both methods. */
 static void test_errors_and_stats(void) {
   rl_rod *rod = standard_rod();
@@ -330,7 +323,7 @@ static void test_errors_and_stats(void) {
         rl_sim_steps(sim) == 0, "interrupt honoured before the first step");
   CHECK(rl_sim_step(sim, 10, &last_err) == RL_OK && rl_sim_steps(sim) == 10, "goes on");
   rl_sim_free(sim);
-  int calls = 0;
+  failing_omega_ctx calls = {0, 20};
   rl_rod_set_omega_fn(rod, failing_omega, &calls);
   sim = bdf_sim(&rod, 1, 8.9e-8, 1e-6);
   int rc = rl_sim_step(sim, 100, &last_err);

@@ -11,8 +11,6 @@
 
 #define PI 3.14159265358979323846
 
-static double rnd(void) { return 2.0 * rand() / RAND_MAX - 1.0; }
-
 static void test_identity_d1_d2_q(void) {
   for (double eps = 0.05; eps < 2; eps *= 3)
     for (double r = 0; r < 5; r += 0.37) {
@@ -64,13 +62,13 @@ static void test_curl_and_div(void) {
   enum { NS = 4 };
   double X[3 * NS], g[3 * NS], m[3 * NS];
   for (int i = 0; i < 3 * NS; i++) {
-    X[i] = rnd();
-    g[i] = rnd();
-    m[i] = rnd();
+    X[i] = check_uniform();
+    g[i] = check_uniform();
+    m[i] = check_uniform();
   }
   double mu = 8.9e-2, eps = 0.5, h = 1e-5;
   for (int trial = 0; trial < 20; trial++) {
-    double x[3] = {1.5 * rnd(), 1.5 * rnd(), 1.5 * rnd()};
+    double x[3] = {1.5 * check_uniform(), 1.5 * check_uniform(), 1.5 * check_uniform()};
     double J[3][3]; /* J[a][b] = du_a/dx_b */
     for (int b = 0; b < 3; b++) {
       double xp[3], xm[3], up[3], um[3], w[3];
@@ -123,7 +121,7 @@ static void test_swap_symmetry(void) {
 }
 
 int main(void) {
-  srand(12345);
+  check_seed(12345);
   test_identity_d1_d2_q();
   test_self_term();
   test_singular_limits();

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "fixtures.h"
 #include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "rod/rod.h"
@@ -17,27 +18,6 @@
 
 
 #define PI 3.14159265358979323846
-
-static double rnd(void) { return 2.0 * rand() / RAND_MAX - 1.0; }
-
-/* A bent, twisted, sheared rod far from any symmetry: the Eq. 4.10 helix
-   with noise on positions and frames, unequal moduli, a tether. */
-static rl_rod *messy_rod(size_t n, double ds) {
-  rl_rod *rod = rl_rod_new_helix(n, ds, 0.5, 2.5, NULL);
-  double *x = rl_rod_positions_mut(rod), *d = rl_rod_frames_mut(rod);
-  for (size_t k = 0; k < n; k++) {
-    for (int c = 0; c < 3; c++) x[3 * k + c] += 0.1 * ds * rnd();
-    double w[3] = {rnd(), rnd(), rnd()};
-    rl_frame_rotate(d + 9 * k, w, 0.05);
-  }
-  rl_moduli mod = {{3.5e-3, 4.5e-3, 2.5e-3}, {0.8, 0.6, 1.1}};
-  rl_rod_set_moduli(rod, &mod, NULL);
-  double om[3] = {1, 0.3, PI / 2};
-  rl_rod_set_omega_const(rod, om, NULL);
-  double anchor[3] = {0.05, -0.02, 0.01};
-  rl_rod_add_tether(rod, 0, 5.0, anchor, NULL);
-  return rod;
-}
 
 static double energy_of(rl_rod *rod) {
   rl_energy e;
@@ -101,11 +81,11 @@ static void test_variational_gradient(void) {
     double worst = 0, worst_thesis = 0;
     for (int trial = 0; trial < 8; trial++) {
       double pred = 0, pred_thesis = 0, scale = 0, ph[3];
-      for (int c = 0; c < 3; c++) ph[c] = 2 * PI * rnd();
+      for (int c = 0; c < 3; c++) ph[c] = 2 * PI * check_uniform();
       for (size_t i = 0; i < 3 * n; i++) {
         double k = (double)(i / 3);
         /* trials 0-3 random, 4-7 smooth along the rod */
-        dth[i] = trial < 4 ? rnd() : cos(0.2 * k + ph[i % 3]);
+        dth[i] = trial < 4 ? check_uniform() : cos(0.2 * k + ph[i % 3]);
         pred -= m[i] * dth[i];
         pred_thesis -= mt[i] * dth[i];
         scale += fabs(m[i] * dth[i]);
@@ -207,7 +187,7 @@ static void test_eigenvalues(void) {
   double lo = D[n - 1], hi = 3;
   /* Q = (I - 2 a a^T)(I - 2 b b^T), a and b unit */
   double a[30], b[30], na = 0, nb = 0;
-  for (size_t i = 0; i < n; i++) a[i] = rnd(), b[i] = rnd(), na += a[i] * a[i], nb += b[i] * b[i];
+  for (size_t i = 0; i < n; i++) a[i] = check_uniform(), b[i] = check_uniform(), na += a[i] * a[i], nb += b[i] * b[i];
   for (size_t i = 0; i < n; i++) a[i] /= sqrt(na), b[i] /= sqrt(nb);
   double ab = 0;
   for (size_t i = 0; i < n; i++) ab += a[i] * b[i];
@@ -391,7 +371,7 @@ static void test_regime(void) {
 }
 
 int main(void) {
-  srand(7);
+  check_seed(7);
   test_variational_gradient();
   test_power_balance();
   test_eigenvalues();

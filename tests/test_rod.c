@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "fixtures.h"
 #include "rod/rod.h"
 #include "step/sim.h"
 
@@ -14,8 +15,6 @@
 static rl_err last_err;
 
 #define PI 3.14159265358979323846
-
-static double rnd(void) { return 2.0 * rand() / RAND_MAX - 1.0; }
 
 static double energy_of(rl_rod *rod, double t) {
   size_t n = rl_rod_n(rod);
@@ -26,24 +25,6 @@ static double energy_of(rl_rod *rod, double t) {
   return e.total;
 }
 
-/* A bent, twisted, stretched rod: the helix of Eq. 4.10 with noise. */
-static rl_rod *messy_rod(size_t n) {
-  rl_rod *rod = rl_rod_new_helix(n, 0.1, 0.5, 2.5, NULL);
-  double *x = rl_rod_positions_mut(rod), *d = rl_rod_frames_mut(rod);
-  for (size_t k = 0; k < n; k++) {
-    for (int c = 0; c < 3; c++) x[3 * k + c] += 0.01 * rnd();
-    double w[3] = {rnd(), rnd(), rnd()};
-    rl_frame_rotate(d + 9 * k, w, 0.05);
-  }
-  rl_moduli mod = {{3.5e-3, 4.5e-3, 2.5e-3}, {0.8, 0.6, 1.1}};
-  rl_rod_set_moduli(rod, &mod, NULL);
-  double om[3] = {1, 0.3, PI / 2};
-  rl_rod_set_omega_const(rod, om, NULL);
-  double anchor[3] = {0.05, -0.02, 0.01};
-  rl_rod_add_tether(rod, 0, 5.0, anchor, NULL);
-  return rod;
-}
-
 /*
 ** dE/de along (dX, dtheta) against -sum(g.dX + m.dtheta). g is the exact
 ** position gradient of the discrete energy; m, the thesis' discrete torque,
@@ -52,7 +33,7 @@ static rl_rod *messy_rod(size_t n) {
 */
 static void test_gradient(void) {
   size_t n = 40;
-  rl_rod *rod = messy_rod(n);
+  rl_rod *rod = messy_rod(n, 0.1);
   double *g = malloc(6 * n * sizeof *g), *m = g + 3 * n;
   double *dX = malloc(6 * n * sizeof *dX), *dth = dX + 3 * n;
   double *x0 = malloc(12 * n * sizeof *x0), *d0 = x0 + 3 * n;
@@ -62,13 +43,13 @@ static void test_gradient(void) {
   memcpy(d0, rl_rod_frames(rod), 9 * n * sizeof *d0);
   for (int trial = 0; trial < 6; trial++) {
     double pred = 0, scale = 0, ph[6];
-    for (int c = 0; c < 6; c++) ph[c] = 2 * PI * rnd();
+    for (int c = 0; c < 6; c++) ph[c] = 2 * PI * check_uniform();
     for (size_t i = 0; i < 3 * n; i++) {
       /* trials 0-2 random, 3-5 smooth; positions only, frames only, both */
       double k = (double)(i / 3);
       int c = (int)(i % 3);
-      double a = trial < 3 ? rnd() : sin(0.3 * k + ph[c]);
-      double b = trial < 3 ? rnd() : cos(0.2 * k + ph[3 + c]);
+      double a = trial < 3 ? check_uniform() : sin(0.3 * k + ph[c]);
+      double b = trial < 3 ? check_uniform() : cos(0.2 * k + ph[3 + c]);
       dX[i] = (trial % 3 == 1) ? 0 : a;
       dth[i] = (trial % 3 == 0) ? 0 : b;
       pred -= g[i] * dX[i] + m[i] * dth[i];
@@ -121,7 +102,7 @@ static void test_rigid_motion(void) {
   double om[3] = {1.2, -0.4, 0.9};
   rl_rod_set_omega_const(a, om, NULL);
   double *xa = rl_rod_positions_mut(a);
-  for (size_t i = 0; i < 3 * n; i++) xa[i] += 0.01 * rnd();
+  for (size_t i = 0; i < 3 * n; i++) xa[i] += 0.01 * check_uniform();
   double R[3][3], ax[3] = {0.3, -1, 0.5}, shift[3] = {2, -3, 7};
   rotmat(ax, 1.1, R);
   double *xb = malloc(3 * n * sizeof *xb), *db = malloc(9 * n * sizeof *db);
@@ -328,7 +309,7 @@ static void test_initial_shapes(void) {
 static void test_half_frame(void) {
   for (int trial = 0; trial < 20; trial++) {
     double x[6] = {0, 0, 0, 0, 0, 0.1}, d[18] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-    double w0[3] = {rnd(), rnd(), rnd()}, w1[3] = {rnd(), rnd(), rnd()};
+    double w0[3] = {check_uniform(), check_uniform(), check_uniform()}, w1[3] = {check_uniform(), check_uniform(), check_uniform()};
     rl_frame_rotate(d, w0, 1.0);
     memcpy(d + 9, d, 9 * sizeof *d);
     double wn = sqrt(w1[0] * w1[0] + w1[1] * w1[1] + w1[2] * w1[2]);
@@ -392,7 +373,7 @@ static void test_bad_input(void) {
 }
 
 int main(void) {
-  srand(4242);
+  check_seed(4242);
   test_gradient();
   test_rigid_motion();
   test_stress_free_straight();

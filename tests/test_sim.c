@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "fixtures.h"
 #include "kernel/stokes.h"
 #include "step/run.h"
 #include "step/sim.h"
@@ -170,17 +171,9 @@ static void test_bad_params(void) {
   rl_rod_free(rod);
 }
 
-static int failing_omega(void *ctx, size_t n, const double *s, double t, double *om,
-                         rl_err *err) {
-  int *calls = ctx;
-  for (size_t i = 0; i < 3 * n; i++) om[i] = 0;
-  return ++*calls > 3 ? rl_err_set(err, RL_ECALLBACK, "no Omega after %d calls", *calls - 1)
-                      : RL_OK;
-}
-
 static void test_callback_failure(void) {
   rl_rod *rod = rl_rod_new_straight(10, 0.1, 0, NULL);
-  int calls = 0;
+  failing_omega_ctx calls = {0, 3};
   rl_rod_set_omega_fn(rod, failing_omega, &calls);
   rl_sim_params p = {8.9e-8, 0.5, 1e-7};
   rl_sim *sim = rl_sim_new(&p, &rod, 1, NULL);

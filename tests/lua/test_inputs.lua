@@ -2,13 +2,8 @@
 -- a counter (rodlab.rod{ n = (1<<61)+1 } crashed); each is now a clear
 -- error, or, for a __len that lies, ignored (tables are read raw).
 local t = require("rodlab.testing").new("test_inputs")
-local check = t.check
+local check, err = t.check, t.fails
 
-local function err(f, text)
-  local ok, msg = pcall(f)
-  check(not ok and tostring(msg):find(text, 1, true) ~= nil,
-        ("expected an error containing %q, got %s"):format(text, ok and "no error" or msg))
-end
 
 err(function() rodlab.rod{ n = (1 << 61) + 1, ds = 0.1 } end,
     "'n' must be at least 2 nodes and at most 2^28, got 2305843009213693953")

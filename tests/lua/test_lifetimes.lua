@@ -3,14 +3,8 @@
 -- (seen by the ASan build, and by tools/valgrind.sh for what happens inside
 -- liblua); here each must end with a defined result.
 local t = require("rodlab.testing").new("test_lifetimes")
-local check = t.check
+local check, err = t.check, t.fails
 
--- f() must fail with a message containing text (plain).
-local function err(f, text)
-  local ok, msg = pcall(f)
-  check(not ok and tostring(msg):find(text, 1, true) ~= nil,
-        ("expected an error containing %q, got %s"):format(text, ok and "no error" or msg))
-end
 
 local function new_sim(rods)
   return rodlab.sim{ rods = rods, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
