@@ -20,6 +20,9 @@ find_package(Threads REQUIRED)
 find_library(READLINE_LIB readline REQUIRED)
 # CVODE (BDF with Newton iterations) for method = "bdf": Debian's libsundials-dev.
 find_package(SUNDIALS 6 REQUIRED CONFIG)
+# LAPACKE (and through it LAPACK and BLAS) for the dense solves and
+# eigenvalues of kernel/dense.c: Debian's liblapacke-dev.
+pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 if(RL_MPI)
   find_package(MPI REQUIRED COMPONENTS C)
 endif()
@@ -53,7 +56,7 @@ file(GLOB RL_CORE_SOURCES CONFIGURE_DEPENDS
 add_library(rodlab_core STATIC ${RL_CORE_SOURCES})
 target_include_directories(rodlab_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(rodlab_core PUBLIC rodlab_options hdf5::hdf5 SUNDIALS::cvode_shared
-                      Threads::Threads m)
+                      PkgConfig::LAPACKE Threads::Threads m)
 add_dependencies(rodlab_core rl_version)
 if(RL_MPI)
   target_compile_definitions(rodlab_core PUBLIC RL_HAVE_MPI)

@@ -1,12 +1,16 @@
 /*
 ** The regularized kernels against their analytic identities (docs/model.md,
 ** "Regularized kernels"): eps -> 0 limits, omega = 1/2 curl u, div u = 0,
-** D1 + r^2 D2 = 2Q, source/target symmetry and the self term.
+** D1 + r^2 D2 = 2Q, source/target symmetry and the self term; the dense
+** solve and eigenvalues (kernel/dense.h) on hand-checkable matrices, and the
+** spectrum of two blobs' mobility (M48).
 */
 #include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
+#include "kernel/dense.h"
+#include "kernel/mobility.h"
 #include "kernel/stokes.h"
 
 #define PI 3.14159265358979323846
@@ -122,6 +126,65 @@ static void test_swap_symmetry(void) {
   }
 }
 
+/* A 3x3 system that needs a row exchange and is not symmetric (so a
+   transposed reading of the row-major matrix gives another answer);
+   singular matrices and NaNs refused with a reason. */
+static void test_dense_solve(void) {
+  double A[9] = {1, 2, 3, 4, 5, 6, 7, 8, 10}, b[3] = {6, 12, 21}, want[3] = {1, -2, 3};
+  CHECK(rl_dense_solve(3, A, b, NULL) == RL_OK, "3x3 solve");
+  for (int i = 0; i < 3; i++) CHECK_CLOSE(b[i], want[i], 1e-14);
+  rl_err err;
+  /* pivot 2 (1/2) leaves 2 - 1/2 4 = 0 exactly; a zero column */
+  double S[4] = {1, 2, 2, 4}, s[2] = {1, 1};
+  CHECK(rl_dense_solve(2, S, s, &err) == RL_EINVAL && strstr(err.msg, "singular") &&
+        strstr(err.msg, "pivot 2"), "2x2 rank 1: %s", err.msg);
+  double Z[9] = {1, 0, 2, 3, 0, 4, 5, 0, 6}, z[3] = {1, 1, 1};
+  CHECK(rl_dense_solve(3, Z, z, &err) == RL_EINVAL && strstr(err.msg, "singular"), "%s", err.msg);
+  double N[4] = {1, NAN, 0, 1}, nb[2] = {1, 1};
+  CHECK(rl_dense_solve(2, N, nb, &err) == RL_EINVAL && strstr(err.msg, "NaN"), "%s", err.msg);
+  CHECK(rl_dense_solve(0, N, nb, &err) == RL_EINVAL && strstr(err.msg, "0 x 0"), "%s", err.msg);
+}
+
+/* Known spectra: a diagonal matrix (sorted), the second-difference matrix
+   (2 - 2 cos(k pi / (n + 1))) with its lower triangle garbage (only the
+   upper one is read); a NaN refused. */
+static void test_dense_eigenvalues(void) {
+  double D[16] = {3, 0, 0, 0, 0, -1, 0, 0, 0, 0, 2, 0, 0, 0, 0, 0.5}, l[8], want[4] = {-1, 0.5, 2, 3};
+  CHECK(rl_dense_sym_eigenvalues(4, D, l, NULL) == RL_OK, "diagonal");
+  for (int i = 0; i < 4; i++) CHECK(l[i] == want[i], "diagonal: %g, want %g", l[i], want[i]);
+  const int n = 8;
+  double T[64];
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++) T[i * n + j] = j < i ? 99 : j == i ? 2 : j == i + 1 ? -1 : 0;
+  CHECK(rl_dense_sym_eigenvalues(n, T, l, NULL) == RL_OK, "second difference");
+  for (int k = 1; k <= n; k++) CHECK_CLOSE(l[k - 1], 2 - 2 * cos(k * PI / (n + 1)), 1e-15);
+  double lo, hi, E[4] = {2, 1, 1, 2};
+  CHECK(rl_dense_sym_extremes(2, E, &lo, &hi, NULL) == RL_OK, "2x2");
+  CHECK_CLOSE(lo, 1.0, 1e-15);
+  CHECK_CLOSE(hi, 3.0, 1e-15);
+  rl_err err;
+  double N[4] = {1, NAN, NAN, 1};
+  CHECK(rl_dense_sym_extremes(2, N, &lo, &hi, &err) == RL_EINVAL && strstr(err.msg, "NaN"), "%s",
+        err.msg);
+}
+
+/* Two blobs a distance d apart: moving both along their line, together or
+   against each other, gives K's extreme eigenvalues 1 +- eps/sqrt(d^2 +
+   eps^2) (the H1 + d^2 H2 of M11-M12 times 4 pi eps) for d/eps from about
+   1.2 to 2.5; at d = 2 eps the condition number is the golden ratio squared. */
+static void test_two_blobs(void) {
+  const double eps = 0.5, dir[3] = {0.48, -0.64, 0.6}; /* a unit vector */
+  for (double d = 0.6; d < 1.3; d += 0.2) {
+    double x[6] = {0.1, 0.2, 0.3}, K[144], lo, hi, R = sqrt(d * d + eps * eps);
+    for (int c = 0; c < 3; c++) x[3 + c] = x[c] + d * dir[c];
+    rl_mobility_matrix(2, x, eps, K);
+    CHECK(rl_dense_sym_extremes(12, K, &lo, &hi, NULL) == RL_OK, "two blobs");
+    CHECK(fabs(lo - (1 - eps / R)) <= 2e-15 && fabs(hi - (1 + eps / R)) <= 2e-15,
+          "d = %g: %.17g %.17g, want 1 -+ %.17g", d, lo, hi, eps / R);
+    if (fabs(d - 2 * eps) < 1e-9) CHECK_CLOSE(hi / lo, (3 + sqrt(5)) / 2, 1e-14);
+  }
+}
+
 int main(void) {
   srand(12345);
   test_identity_d1_d2_q();
@@ -129,5 +192,8 @@ int main(void) {
   test_singular_limits();
   test_curl_and_div();
   test_swap_symmetry();
+  test_dense_solve();
+  test_dense_eigenvalues();
+  test_two_blobs();
   return check_report("test_kernel");
 }

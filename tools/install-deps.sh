@@ -3,7 +3,7 @@
 set -euo pipefail
 
 packages=(gcc make cmake pkg-config lua5.4 liblua5.4-dev libhdf5-dev hdf5-tools
-          libreadline-dev libsundials-dev gnuplot-nox tmux valgrind
+          libreadline-dev libsundials-dev liblapacke-dev liblapack-dev gnuplot-nox tmux valgrind
           libopenmpi-dev openmpi-bin   # only for -DRL_MPI=ON, which tools/test.sh builds
           paraview python3-paraview xvfb xauth)  # pvpython (in python3-paraview, only a
                                                  # recommendation of paraview) under xvfb-run:

@@ -1,0 +1,34 @@
+/*
+** Dense linear algebra through LAPACKE (Debian's liblapacke, reference
+** LAPACK and BLAS): the clamps' reaction solve (M41) and the mobility's
+** eigenvalues (M48). Matrices are row-major, as everywhere in rodlab;
+** LAPACK's failures come back as rl_err codes with a message.
+*/
+#ifndef RL_DENSE_H
+#define RL_DENSE_H
+
+#include <stddef.h>
+
+#include "util/err.h"
+
+/*
+** Solve A z = b for the general n x n matrix A (overwritten by its LU
+** factors) and one right-hand side b (overwritten by z): LAPACK dgesv, LU
+** with partial pivoting. RL_EINVAL if A is singular (an exactly zero pivot)
+** or holds a NaN, RL_ENOMEM if out of memory.
+*/
+int rl_dense_solve(size_t n, double *A, double *b, rl_err *err);
+
+/*
+** The eigenvalues of the symmetric n x n matrix A, ascending in lambda (n
+** doubles): LAPACK dsyevd. Only A's upper triangle is read; A is
+** destroyed. The error of each is about 1e-16 of the largest in magnitude
+** (backward stable: the eigenvalues of A + E, |E| ~ 1e-16 |A|).
+** RL_EINVAL if A holds a NaN or the iteration does not converge.
+*/
+int rl_dense_sym_eigenvalues(size_t n, double *A, double *lambda, rl_err *err);
+
+/* The smallest and the largest eigenvalue of A, as rl_dense_sym_eigenvalues. */
+int rl_dense_sym_extremes(size_t n, double *A, double *lmin, double *lmax, rl_err *err);
+
+#endif
