@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "kernel/dense.h"
 #include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "rod/rod.h"
@@ -198,7 +199,7 @@ static void test_power_balance(void) {
   }
 }
 
-/* Householder + Sturm against a matrix with known eigenvalues: Q D Q^T,
+/* LAPACK's dsyevd against a matrix with known eigenvalues: Q D Q^T,
    Q a product of two reflectors, D spread over 12 decades. */
 static void test_eigenvalues(void) {
   size_t n = 30;
@@ -221,7 +222,7 @@ static void test_eigenvalues(void) {
       A[i * n + j] = s;
     }
   double lmin, lmax;
-  CHECK(rl_sym_extreme_eigenvalues(n, A, &lmin, &lmax, NULL) == RL_OK, "eigenvalues");
+  CHECK(rl_dense_sym_extremes(n, A, &lmin, &lmax, NULL) == RL_OK, "eigenvalues");
   CHECK_CLOSE(lmax, hi, 1e-14);
   CHECK(fabs(lmin - lo) < 1e-15 * hi, "lmin = %.6g, want %.6g", lmin, lo);
   free(A);

@@ -8,24 +8,14 @@
 
 #include <stddef.h>
 
-#include "util/err.h"
-
 /*
 ** The dimensionless mobility of n blobs of radius eps at x (docs/model.md
 ** M48): the symmetric 6n x 6n matrix K with (u, eps w) = K (g, m / eps) /
 ** (4 pi mu eps), unknowns ordered node by node (g_k, m_k / eps). The
 ** diagonal blocks of one blob are I and 5/4 I. K is row-major, (6n)^2
-** doubles, filled by the caller's buffer.
+** doubles, filled by the caller's buffer. Its eigenvalues:
+** rl_dense_sym_extremes (kernel/dense.h).
 */
 void rl_mobility_matrix(size_t n, const double *x, double eps, double *K);
-
-/*
-** The smallest and largest eigenvalue of the symmetric n x n matrix A
-** (row-major; destroyed): Householder reduction to tridiagonal form in long
-** double, then bisection on Sturm counts. Absolute accuracy about 1e-16 of
-** the largest eigenvalue (the matrix's own rounding), so condition numbers
-** up to about 1e15 are resolved. RL_ENOMEM if out of memory.
-*/
-int rl_sym_extreme_eigenvalues(size_t n, double *A, double *lmin, double *lmax, rl_err *err);
 
 #endif

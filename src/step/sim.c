@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "kernel/dense.h"
 #include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "step/clamp.h"
@@ -536,7 +537,7 @@ int rl_sim_mobility_condition(rl_sim *sim, double *cond, double *lmin, double *l
   double *K = malloc(N * N * sizeof *K), lo, hi;
   if (!K) return rl_err_set(err, RL_ENOMEM, "no memory for the mobility of %zu nodes", sim->nodes);
   rl_mobility_matrix(sim->nodes, sim->x, sim->p.eps, K);
-  rc = rl_sym_extreme_eigenvalues(N, K, &lo, &hi, err);
+  rc = rl_dense_sym_extremes(N, K, &lo, &hi, err);
   free(K);
   if (rc) return rc;
   /* the entries' own rounding moves eigenvalues by ~1e-16 hi: below 1e-15 hi
