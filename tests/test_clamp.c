@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "step/clamp.h"
 #include "step/sim.h"
@@ -416,6 +417,30 @@ static void test_refusals(void) {
   rl_rod_free(rod);
 }
 
+/* Two clamps at one point (two rods' nodes on top of each other) have one
+   mobility between them: the solve refuses, saying why, for plain clamps
+   and for torque motors. */
+static void test_singular_clamps(void) {
+  rl_rod *rod = rl_rod_new_straight(5, 0.1, 0, NULL);
+  double x[30];
+  for (int i = 0; i < 5; i++)
+    for (int c = 0; c < 3; c++) x[3 * i + c] = x[15 + 3 * i + c] = rl_rod_positions(rod)[3 * i + c];
+  for (int motor = 0; motor < 2; motor++) {
+    rl_clamp c;
+    rl_clamp_init(&c, rod, 0);
+    c.motor = motor ? RL_MOTOR_TORQUE : RL_MOTOR_NONE;
+    c.axis[2] = 1, c.value = 1e-3;
+    rl_clamp_ref refs[2] = {{0, 0, &c}, {1, 5, &c}};
+    double u[30] = {0}, w[30] = {0};
+    rl_reaction out[2];
+    rl_err err;
+    int rc = rl_clamps_solve(2, refs, 10, x, 0.5, 8.9e-8, 0, u, w, out, &err);
+    CHECK(rc == RL_EINVAL && strstr(err.msg, "clamps' mobility") && strstr(err.msg, "singular"),
+          "motor %d: rc %d, %s", motor, rc, rc ? err.msg : "");
+  }
+  rl_rod_free(rod);
+}
+
 int main(void) {
   test_mobility_block();
   test_clamp_exact();
@@ -425,5 +450,6 @@ int main(void) {
   test_zero_loads();
   test_contact();
   test_refusals();
+  test_singular_clamps();
   return check_report("test_clamp");
 }

@@ -8,23 +8,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "kernel/dense.h"
+#include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "util/vec3.h"
-
-void rl_mobility_block(const double r[3], double eps, double mu, double M[36]) {
-  rl_kernel k;
-  rl_kernel_eval(rl_dot3(r, r), eps, &k);
-  /* [r]x, so that [r]x v = r x v; f x r = -[r]x f */
-  const double rx[3][3] = {{0, -r[2], r[1]}, {r[2], 0, -r[0]}, {-r[1], r[0], 0}};
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) {
-      double rr = r[i] * r[j], id = i == j;
-      M[6 * i + j] = (k.h1 * id + k.h2 * rr) / mu;                /* u from g, M16 */
-      M[6 * i + 3 + j] = -0.5 * k.q * rx[i][j] / mu;              /* u from m, M16 */
-      M[6 * (3 + i) + j] = -0.5 * k.q * rx[i][j] / mu;            /* w from g, M17 */
-      M[6 * (3 + i) + 3 + j] = 0.25 * (k.d1 * id + k.d2 * rr) / mu; /* w from m, M17 */
-    }
-}
 
 /*
 ** The constrained directions of a clamp (columns of E, 6 x nc, load space),
@@ -59,39 +46,6 @@ static int clamp_basis(const rl_clamp *c, double value, double E[36], double l[6
     l[3 + i] = value * a[i];
   }
   return 5;
-}
-
-/* Solve A z = b (n x n, row-major, overwritten) by Gaussian elimination with
-   partial pivoting; z in b. Returns 0, or -1 if A is singular. */
-static int solve_dense(size_t n, double *A, double *b) {
-  for (size_t c = 0; c < n; c++) {
-    size_t p = c;
-    for (size_t r = c + 1; r < n; r++)
-      if (fabs(A[r * n + c]) > fabs(A[p * n + c])) p = r;
-    if (!(fabs(A[p * n + c]) > 0)) return -1;
-    if (p != c) {
-      for (size_t k = 0; k < n; k++) {
-        double s = A[c * n + k];
-        A[c * n + k] = A[p * n + k];
-        A[p * n + k] = s;
-      }
-      double s = b[c];
-      b[c] = b[p];
-      b[p] = s;
-    }
-    for (size_t r = c + 1; r < n; r++) {
-      double f = A[r * n + c] / A[c * n + c];
-      if (f == 0) continue;
-      for (size_t k = c; k < n; k++) A[r * n + k] -= f * A[c * n + k];
-      b[r] -= f * b[c];
-    }
-  }
-  for (size_t c = n; c-- > 0;) {
-    double s = b[c];
-    for (size_t k = c + 1; k < n; k++) s -= A[c * n + k] * b[k];
-    b[c] = s / A[c * n + c];
-  }
-  return 0;
 }
 
 /* y = M v for a 6x6 block. */
@@ -172,8 +126,8 @@ int rl_clamps_solve(size_t K, const rl_clamp_ref *refs, size_t nodes, const doub
       b[col[p] + (size_t)a] = s;
     }
   }
-  if (solve_dense(m, A, b)) {
-    rc = rl_err_set(err, RL_EINVAL, "the clamps' mobility is singular (two clamps at one point?)");
+  if ((rc = rl_dense_solve(m, A, b, err))) {
+    rl_err_wrap(err, "the clamps' mobility (two clamps at one point?)");
     goto done;
   }
   for (size_t q = 0; q < K; q++) {

@@ -39,8 +39,4 @@ int rl_clamps_solve(size_t nclamps, const rl_clamp_ref *refs, size_t nodes, cons
                     double eps, double mu, double t, double *u, double *w, rl_reaction *out,
                     rl_err *err);
 
-/* The 6x6 mobility block (row-major) from the force and torque at a node to
-   the velocity and angular velocity at a node r away (M16-M18 as a matrix). */
-void rl_mobility_block(const double r[3], double eps, double mu, double M[36]);
-
 #endif
