@@ -32,6 +32,10 @@ static void test_self_term(void) {
   rl_kernel_eval(0, eps, &k);
   CHECK_CLOSE(k.h1, 1 / (4 * PI * eps), 1e-15);
   CHECK_CLOSE(0.25 * k.d1, 5 / (16 * PI * eps * eps * eps), 1e-15);
+  /* one blob's mobilities are the kernels' self terms over mu */
+  const double mu = 8.9e-8;
+  CHECK_CLOSE(rl_stokes_self_mobility(mu, eps) * mu / k.h1, 1.0, 1e-15);
+  CHECK_CLOSE(rl_stokes_self_rotational_mobility(mu, eps) * mu / (0.25 * k.d1), 1.0, 1e-15);
 }
 
 /* eps -> 0: Stokeslet, rotlet, and the dipole omega of docs/model.md M17. */

@@ -371,7 +371,7 @@ local function tether_reading(R)
   local want = published.case_3_energy
   local S, mu = thesis.readings.a.S, thesis.readings.b.mu
   local d = { want = want, S = S, mu = mu, cases = {},
-              stability = thesis.standard.dt * S / (4 * math.pi * mu * thesis.standard.eps) }
+              stability = thesis.standard.dt * S * rodlab.self_mobility(mu, thesis.standard.eps) }
   local best = math.huge
   for _, rd in ipairs { "a", "b", "a8" } do
     local runs = rd == "a8" and runs_of(R, "tether150_a8") or R.tether150.runs

@@ -22,6 +22,14 @@ void rl_kernel_eval(double r2, double eps, rl_kernel *k) {
   k->d2 = (21.0 * e2 + 6.0 * r2) / (RL_8PI * R7);                   /* D2, M15 */
 }
 
+double rl_stokes_self_mobility(double mu, double eps) {
+  return 1.0 / (4 * RL_PI * mu * eps); /* M18 */
+}
+
+double rl_stokes_self_rotational_mobility(double mu, double eps) {
+  return 5.0 / (16 * RL_PI * mu * eps * eps * eps); /* M18 */
+}
+
 void rl_stokes_at(const double x[3], size_t n, const double *X, const double *g,
                   const double *m, double eps, double mu, double u[3], double w[3]) {
   double ux = 0, uy = 0, uz = 0, wx = 0, wy = 0, wz = 0;

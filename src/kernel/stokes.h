@@ -15,6 +15,11 @@ typedef struct rl_kernel {
 
 void rl_kernel_eval(double r2, double eps, rl_kernel *k);
 
+/* One blob's own mobilities (M18): its velocity per force, 1/(4 pi mu eps),
+   and its angular velocity per torque, 5/(16 pi mu eps^3). */
+double rl_stokes_self_mobility(double mu, double eps);
+double rl_stokes_self_rotational_mobility(double mu, double eps);
+
 /* u and omega at an arbitrary point x from n sources X with g, m. */
 void rl_stokes_at(const double x[3], size_t n, const double *X, const double *g,
                   const double *m, double eps, double mu, double u[3], double w[3]);

@@ -1,7 +1,8 @@
 /*
 ** rodlab.stokes_at: the flow of given node loads at arbitrary points
 ** (kernel/stokes.h rl_stokes_at, M16-M17), for what has no sim: the flow
-** around a recorded state (rodlab plot FILE flow).
+** around a recorded state (rodlab plot FILE flow); rodlab.self_mobility:
+** one blob's own mobilities (M18).
 */
 #include <math.h>
 #include <stdint.h>
@@ -47,6 +48,19 @@ static int l_stokes_at(lua_State *L) {
   return 2;
 }
 
-static const luaL_Reg stokes_funcs[] = {{"stokes_at", l_stokes_at}, {NULL, NULL}};
+/* rodlab.self_mobility(mu, eps) -> 1/(4 pi mu eps), 5/(16 pi mu eps^3) */
+static int l_self_mobility(lua_State *L) {
+  const char *fn = "rodlab.self_mobility";
+  const double mu = luaL_checknumber(L, 1), eps = luaL_checknumber(L, 2);
+  if (!(mu > 0) || !isfinite(mu)) return luaL_error(L, "%s: 'mu' must be positive, got %f", fn, mu);
+  if (!(eps > 0) || !isfinite(eps))
+    return luaL_error(L, "%s: 'eps' must be positive, got %f", fn, eps);
+  lua_pushnumber(L, rl_stokes_self_mobility(mu, eps));
+  lua_pushnumber(L, rl_stokes_self_rotational_mobility(mu, eps));
+  return 2;
+}
+
+static const luaL_Reg stokes_funcs[] = {
+    {"stokes_at", l_stokes_at}, {"self_mobility", l_self_mobility}, {NULL, NULL}};
 
 void rl_lua_open_stokes(lua_State *L) { luaL_setfuncs(L, stokes_funcs, 0); }

@@ -22,6 +22,7 @@
 #include <sunlinsol/sunlinsol_spgmr.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include "kernel/stokes.h"
 #include "step/sim_impl.h"
 #include "util/vec3.h"
 
@@ -171,7 +172,8 @@ static int local_model(sunindextype n, realtype t, N_Vector yv, N_Vector fv, voi
     return -1;
   }
   const double mu = sim->p.mu, eps = sim->p.eps;
-  const double mob = 1 / (4 * RL_PI * mu * eps), rmob = 5 / (16 * RL_PI * mu * eps * eps * eps);
+  const double mob = rl_stokes_self_mobility(mu, eps);
+  const double rmob = rl_stokes_self_rotational_mobility(mu, eps);
   for (size_t j = 0; j < 3 * sim->nodes; j++) { /* sim->u, w: scratch, the flow is recomputed */
     sim->u[j] = mob * sim->g[j];
     sim->w[j] = rmob * sim->m[j];
@@ -191,7 +193,7 @@ static int tether_setup(realtype t, N_Vector y, N_Vector fy, booleantype jok,
                         booleantype *jcur, realtype gamma, void *ud) {
   rl_bdf *b = ud;
   const rl_sim *sim = b->sim;
-  const double mob = 1 / (4 * RL_PI * sim->p.mu * sim->p.eps);
+  const double mob = rl_stokes_self_mobility(sim->p.mu, sim->p.eps);
   memset(b->stiff, 0, sim->nodes * sizeof *b->stiff);
   for (size_t i = 0; i < sim->nrods; i++)
     for (size_t k = 0; k < rl_rod_ntethers(sim->rods[i]); k++) {

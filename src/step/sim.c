@@ -556,8 +556,8 @@ static const char *const mode_names[5] = {"bending", "twist", "shear", "stretch"
    spring of the model is stiffest for forward Euler. */
 static int a_priori(const rl_sim *sim, double dt, double *value) {
   const rl_sim_params *p = &sim->p;
-  double mob = 1.0 / (4 * RL_PI * p->mu * p->eps);                    /* M18 */
-  double rmob = 5.0 / (16 * RL_PI * p->mu * p->eps * p->eps * p->eps); /* M18 */
+  double mob = rl_stokes_self_mobility(p->mu, p->eps);             /* M18 */
+  double rmob = rl_stokes_self_rotational_mobility(p->mu, p->eps); /* M18 */
   double v[5] = {0, 0, 0, 0, 0};
   for (size_t i = 0; i < sim->nrods; i++) {
     const rl_rod *rod = sim->rods[i];
