@@ -11,6 +11,8 @@
 -- Every string that reaches gnuplot from a file (script path, parameters,
 -- file names, labels) goes through plot.quote: gnuplot runs no command and
 -- expands nothing inside single quotes, and titles are drawn noenhanced.
+-- The output name is checked first (plot.output_problem): gnuplot pipes
+-- its output to a command if the name starts with '|'.
 local rodlab = require("rodlab")
 local analysis = require("rodlab.analysis")
 local plot = {}
@@ -36,6 +38,21 @@ plot.formats = {
 -- The terminal for an output path, by its extension, or nil.
 function plot.terminal(out)
   return plot.formats[tostring(out):match("%.(%w+)$")]
+end
+
+-- nil if out can be gnuplot's output, else why not ("'NAME' must ..."): a
+-- file name (rodlab.check_path: no NUL byte; under --sandbox, under the
+-- working directory) ending in .png or .svg, not starting with '|' (gnuplot
+-- would run the rest as a shell command) and without control characters (a
+-- newline would end gnuplot's command; plot.quote would change the name).
+function plot.output_problem(out)
+  if type(out) ~= "string" then return "must be a file name, got " .. type(out) end
+  local ok, why = rodlab.check_path(out)
+  if not ok then return why end
+  local name = "'" .. out .. "' "
+  if out:find("^%s*|") then return name .. "must be a file name, not a command ('|' first)" end
+  if out:find("%c") then return name .. "must be a file name without control characters (newline, tab)" end
+  if not plot.terminal(out) then return name .. "must end in .png or .svg" end
 end
 
 -- The kinds of plot in the order `rodlab plot --help` lists them: what each
@@ -217,9 +234,8 @@ end
 -- handles, the value to close (open_all) and the rods to plot of each file;
 -- for one file, its handle and rods.
 local function prepare(kind, files, out, opts)
-  if not plot.terminal(out) then
-    error(string.format("plot.%s: output '%s' must end in .png or .svg", kind, tostring(out)), 3)
-  end
+  local bad = plot.output_problem(out)
+  if bad then error(string.format("plot.%s: output %s", kind, bad), 3) end
   local one = type(files) ~= "table"
   local handles, owned = open_all(one and { files } or files)
   local msg, rods = problem(handles, kind, opts)
@@ -234,8 +250,9 @@ end
 -- Run gnuplot on a script with inline data blocks ($name << EOD); its
 -- messages become the error if it fails, and go to stderr if it warns.
 local function gnuplot(out, blocks, commands)
+  local bad = plot.output_problem(out)
+  if bad then error("plot: output " .. bad, 2) end
   local term = plot.terminal(out)
-  if not term then error("plot: output '" .. tostring(out) .. "' must end in .png or .svg", 2) end
   local path = os.tmpname()
   do
     local f <close> = assert(io.open(path, "w"))

@@ -336,6 +336,8 @@ end
 -- out (.png or .svg) with gnuplot: opts.xlabel, ylabel, title, logy, and
 -- vlines = { { x =, label = }, ... } (vertical marks).
 function whirling.plot(out, series, opts)
+  local bad = require("rodlab.plot").output_problem(out)
+  if bad then error("whirling.plot: output " .. bad, 2) end
   local term = out:match("%.svg$") and "svg size 800,560 dynamic font 'sans,12'"
     or out:match("%.png$") and "pngcairo size 1000,700 font 'sans,12'"
     or error("whirling.plot: output '" .. out .. "' must end in .png or .svg", 2)

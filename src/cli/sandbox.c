@@ -4,68 +4,21 @@
 ** (package.loadlib, C modules, binary chunks), without the debug library
 ** (which reaches the originals of the functions below), and reads and
 ** writes files only under the working directory: every Lua function that
-** opens a file by name, and rodlab's own (rodlab.open, rodlab.mkdir, the
-** output of sim:run), first checks the name.
+** opens a file by name is wrapped to check the name first, and rodlab's own
+** check theirs (rl_lua_check_path, the one path gate: rodlab.mkdir,
+** write_table, with_scenario, check_path, sim:restore; rodlab.open and the
+** output of sim:run are wrapped here).
 */
 #define _XOPEN_SOURCE 700 /* realpath */
-#include <errno.h>
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include <lauxlib.h>
 #include <lua.h>
 
 #include "cli/cli.h"
 #include "lua/lrodlab.h"
-
-#define SANDBOX_CWD_KEY "rodlab.sandboxcwd" /* registry: realpath of the working directory */
-
-/* Whether real (a resolved path) is dir or below it. */
-static int below(const char *real, const char *dir) {
-  size_t n = strlen(dir);
-  if (strncmp(real, dir, n) != 0) return 0;
-  return real[n] == '\0' || real[n] == '/' || (n == 1 && dir[0] == '/');
-}
-
-/*
-** Whether path names a file under the working directory once symbolic
-** links are resolved. The file, and directories leading to it, need not
-** exist yet (sim:run output, rodlab.mkdir): the longest existing prefix
-** must resolve below the directory and the rest must not climb with "..".
-*/
-static int inside(lua_State *L, const char *path) {
-  lua_getfield(L, LUA_REGISTRYINDEX, SANDBOX_CWD_KEY);
-  const char *cwd = lua_tostring(L, -1);
-  lua_pop(L, 1); /* anchored by the registry */
-  size_t len = strlen(path);
-  if (len == 0 || len >= PATH_MAX || !cwd) return 0;
-  char buf[PATH_MAX], real[PATH_MAX];
-  memcpy(buf, path, len + 1);
-  for (;;) {
-    if (realpath(buf[0] ? buf : ".", real)) return below(real, cwd);
-    struct stat st;
-    if (errno != ENOENT || lstat(buf, &st) == 0) return 0; /* a dangling link leads anywhere */
-    char *slash = strrchr(buf, '/');
-    const char *last = slash ? slash + 1 : buf;
-    if (strcmp(last, "..") == 0) return 0;
-    if (!slash) {
-      buf[0] = '\0'; /* the working directory itself */
-    } else if (slash == buf) {
-      return 0; /* "/name": the root exists, so this means an error */
-    } else {
-      *slash = '\0';
-    }
-  }
-}
-
-static void check_path(lua_State *L, const char *fn, int arg) {
-  size_t len;
-  const char *path = luaL_checklstring(L, arg, &len);
-  if (strlen(path) != len || !inside(L, path))
-    luaL_error(L, "%s: '%s' is outside the working directory (rodlab run --sandbox)", fn, path);
-}
 
 /*
 ** The wrapper of a function that opens files by name: upvalue 1 the
@@ -78,7 +31,7 @@ static int guarded(lua_State *L) {
   lua_Integer mask = lua_tointeger(L, lua_upvalueindex(3));
   int mode_arg = (int)lua_tointeger(L, lua_upvalueindex(4));
   for (int arg = 1; arg <= 3; arg++)
-    if ((mask >> (arg - 1) & 1) && lua_type(L, arg) == LUA_TSTRING) check_path(L, fn, arg);
+    if ((mask >> (arg - 1) & 1) && lua_type(L, arg) == LUA_TSTRING) rl_lua_check_path(L, arg, fn);
   if (mode_arg) {
     if (lua_gettop(L) < mode_arg) lua_settop(L, mode_arg);
     lua_pushliteral(L, "t");
@@ -121,14 +74,14 @@ static int guarded_run(lua_State *L) {
   if (lua_type(L, 2) == LUA_TTABLE) {
     lua_pushliteral(L, "output");
     if (lua_rawget(L, 2) == LUA_TSTRING) {
-      check_path(L, "sim:run", lua_gettop(L));
+      rl_lua_check_path(L, lua_gettop(L), "sim:run");
       size_t len;
       const char *out = lua_tolstring(L, -1, &len);
       if (len >= 3 && strcmp(out + len - 3, ".h5") == 0) len -= 3;
       lua_pushlstring(L, out, len);
       lua_pushliteral(L, ".xdmf");
       lua_concat(L, 2);
-      check_path(L, "sim:run", lua_gettop(L));
+      rl_lua_check_path(L, lua_gettop(L), "sim:run");
       lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -143,7 +96,7 @@ static int guarded_run(lua_State *L) {
 /* dofile([path]): as Lua's, for text chunks only. */
 static int sandbox_dofile(lua_State *L) {
   const char *path = luaL_optstring(L, 1, NULL);
-  if (path) check_path(L, "dofile", 1);
+  if (path) rl_lua_check_path(L, 1, "dofile");
   lua_settop(L, 1);
   if (luaL_loadfilex(L, path, "t") != LUA_OK) return lua_error(L);
   lua_call(L, 0, LUA_MULTRET);
@@ -174,8 +127,7 @@ static int search_library(lua_State *L) {
 void rl_cli_sandbox(lua_State *L, const char *luadir) {
   char cwd[PATH_MAX];
   if (!realpath(".", cwd)) luaL_error(L, "--sandbox: cannot resolve the working directory");
-  lua_pushstring(L, cwd);
-  lua_setfield(L, LUA_REGISTRYINDEX, SANDBOX_CWD_KEY);
+  rl_lua_set_sandbox(L, cwd); /* rodlab's own functions check their names from now on */
 
   lua_getglobal(L, "os");
   int t = lua_gettop(L);
@@ -205,7 +157,6 @@ void rl_cli_sandbox(lua_State *L, const char *luadir) {
   lua_getglobal(L, "rodlab");
   t = lua_gettop(L);
   guard(L, t, "open", "rodlab.open", 1, 0);
-  guard(L, t, "mkdir", "rodlab.mkdir", 1, 0);
   lua_pop(L, 1);
   luaL_getmetatable(L, RL_SIM_MT); /* the methods: __index's upvalue */
   lua_getfield(L, -1, "__index");

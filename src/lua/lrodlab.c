@@ -14,6 +14,7 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "util/path.h"
 #include "version.h"
 
 #define ARGS_KEY "rodlab.args"        /* registry: name -> value */
@@ -23,6 +24,7 @@
 #define SCENARIO_KEY "rodlab.scenario" /* registry: { path =, source = } */
 #define COMMAND_LINE_KEY "rodlab.commandline" /* registry: the host's argv, joined */
 #define INTERRUPT_KEY "rodlab.interrupt" /* registry: light userdata, the flag */
+#define SANDBOX_KEY "rodlab.sandboxroot" /* registry: realpath of the working directory */
 
 /* ---------- value descriptions and option tables ---------- */
 
@@ -475,6 +477,42 @@ static int l_with_params(lua_State *L) {
   return lua_gettop(L) - base;
 }
 
+/* ---------- the one path gate ---------- */
+
+/* The gate on the string argument arg: RL_OK, or why not in err. */
+static int gate(lua_State *L, int arg, rl_err *err) {
+  size_t len;
+  const char *path = luaL_checklstring(L, arg, &len);
+  lua_getfield(L, LUA_REGISTRYINDEX, SANDBOX_KEY);
+  const char *root = lua_tostring(L, -1);
+  lua_pop(L, 1); /* anchored by the registry */
+  return rl_path_check(path, len, root, "the working directory (rodlab run --sandbox)", err);
+}
+
+const char *rl_lua_check_path(lua_State *L, int arg, const char *fn) {
+  rl_err err;
+  if (gate(L, arg, &err)) rl_lua_error(L, fn, &err);
+  return lua_tostring(L, arg);
+}
+
+void rl_lua_set_sandbox(lua_State *L, const char *root) {
+  lua_pushstring(L, root);
+  lua_setfield(L, LUA_REGISTRYINDEX, SANDBOX_KEY);
+}
+
+/* rodlab.check_path(path) -> path | nil, message: the gate for Lua code
+   that hands a file name to another program (the plots' gnuplot). */
+static int l_check_path(lua_State *L) {
+  rl_err err;
+  if (gate(L, 1, &err)) {
+    luaL_pushfail(L);
+    lua_pushstring(L, err.msg);
+    return 2;
+  }
+  lua_settop(L, 1);
+  return 1;
+}
+
 /*
 ** rodlab.with_scenario(path, fn, ...) -> the results of fn(...), run with path
 ** and its text recorded as the scenario of every output file fn writes (as
@@ -482,7 +520,7 @@ static int l_with_params(lua_State *L) {
 ** ends. For scenarios run inside another script (the report).
 */
 static int l_with_scenario(lua_State *L) {
-  const char *path = luaL_checkstring(L, 1);
+  const char *path = rl_lua_check_path(L, 1, "rodlab.with_scenario");
   luaL_checktype(L, 2, LUA_TFUNCTION);
   int nargs = lua_gettop(L) - 2;
   FILE *f = fopen(path, "rb");
@@ -515,14 +553,8 @@ static int l_with_scenario(lua_State *L) {
 /* rodlab.mkdir(path) -> true | nil, message, errno: makes path and its
    missing parents (mkdir -p, without a shell). */
 static int l_mkdir(lua_State *L) {
-  size_t len;
-  const char *path = luaL_checklstring(L, 1, &len);
-  if (len == 0 || strlen(path) != len) {
-    lua_pushnil(L);
-    lua_pushfstring(L, "rodlab.mkdir: invalid path '%s'", path);
-    lua_pushinteger(L, EINVAL);
-    return 3;
-  }
+  const char *path = rl_lua_check_path(L, 1, "rodlab.mkdir");
+  size_t len = lua_rawlen(L, 1);
   luaL_Buffer b;
   char *p = luaL_buffinitsize(L, &b, len + 1);
   memcpy(p, path, len + 1);
@@ -706,6 +738,7 @@ static const luaL_Reg rodlab_funcs[] = {
   {"with_params", l_with_params},
   {"with_scenario", l_with_scenario},
   {"mkdir", l_mkdir},
+  {"check_path", l_check_path},
   {NULL, NULL}
 };
 

@@ -51,6 +51,17 @@ void rl_lua_set_command_line(lua_State *L, int argc, char **argv);
    pointers in meta refer to. */
 void rl_lua_run_meta(lua_State *L, rl_h5_meta *meta);
 
+/*
+** The one path gate (util/path.h) for the bindings: the string argument arg,
+** which must name a file without a NUL byte and, under rodlab run --sandbox
+** (rl_lua_set_sandbox), one under the working directory; raises "fn: ..."
+** otherwise. Every binding that opens, makes or replaces a file by name
+** calls it.
+*/
+const char *rl_lua_check_path(lua_State *L, int arg, const char *fn);
+/* From now on rl_lua_check_path keeps files under root (a realpath). */
+void rl_lua_set_sandbox(lua_State *L, const char *root);
+
 /* The flag the host's signal handler sets to stop a running sim (NULL:
    none); every sim made afterwards is handed it. */
 void rl_lua_set_interrupt(lua_State *L, volatile sig_atomic_t *flag);

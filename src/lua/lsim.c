@@ -726,7 +726,7 @@ static int s_run(lua_State *L) {
 static int s_restore(lua_State *L) {
   const char *fn = "sim:restore";
   lsim *s = check_lsim(L, 1);
-  const char *path = luaL_checkstring(L, 2);
+  const char *path = rl_lua_check_path(L, 2, fn);
   lua_Integer record =
       lua_isnoneornil(L, 3) ? 0 : rl_lua_checkrange(L, 3, fn, "the record", 1, 1, LONG_MAX);
   lua_State *prev;

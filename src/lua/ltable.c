@@ -50,7 +50,7 @@ static rl_col_type column_type(lua_State *L, int col, int values, size_t n, cons
    -> true; raises on failure */
 static int l_write_table(lua_State *L) {
   const char *fn = "rodlab.write_table";
-  const char *path = luaL_checkstring(L, 1);
+  const char *path = rl_lua_check_path(L, 1, fn);
   luaL_checktype(L, 2, LUA_TTABLE);
   int hasattrs = !lua_isnoneornil(L, 3);
   if (hasattrs) luaL_checktype(L, 3, LUA_TTABLE);

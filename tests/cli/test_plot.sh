@@ -149,6 +149,32 @@ usage_case "labels that do not match the files" "1 label(s) for 2 file(s)" two.h
 usage_case "no output" "needs FILE.h5, WHAT and -o OUT" two.h5 energy
 usage_case "-o without a name" "-o needs a file name" two.h5 energy -o
 
+# An output name that gnuplot would take for a command ('|cmd' pipes the
+# plot to a shell) or that would break its `set output` string: refused
+# before gnuplot runs, from the command line and from Lua.
+usage_case "an output that is a command" "plot: -o '|touch MARKER1.png' must be a file name, not a command" \
+  two.h5 energy -o '|touch MARKER1.png'
+check "... which did not run" test ! -e MARKER1.png
+usage_case "... after spaces" "must be a file name, not a command" two.h5 energy -o ' |touch MARKER2.png'
+check "... which did not run" test ! -e MARKER2.png
+usage_case "an output with a newline" "must be a file name without control characters" \
+  two.h5 energy -o "x${nl}set output \"|touch MARKER3\"${nl}.png"
+check "... which ran nothing" eval '! ls | grep -q MARKER3'
+for kind in energy nodes waveform curvature shape flow; do
+  run -e "local ok, e = pcall(require('rodlab.plot').$kind, 'two.h5', '|touch MARKER_$kind.png') print(e)"
+  check "plot.$kind refuses an output that is a command" \
+    has out "plot.$kind: output '|touch MARKER_$kind.png' must be a file name, not a command"
+  check "... which did not run" test ! -e MARKER_$kind.png
+done
+run -e "local ok, e = pcall(require('rodlab.plot').compare, { 'two.h5' }, '|touch MARKER_compare.png') print(e)"
+check "plot.compare refuses it too" has out "plot.compare: output '|touch MARKER_compare.png' must be a file name"
+check "... which did not run" test ! -e MARKER_compare.png
+run -e "local ok, e = pcall(require('rodlab.plot').gnuplot, '|touch MARKER_g.png', {}, 'plot x') print(e)"
+check "plot.gnuplot refuses it too" has out "plot: output '|touch MARKER_g.png' must be a file name, not a command"
+check "... which did not run" test ! -e MARKER_g.png
+run plot two.h5 energy -o "it's.svg"
+check "a quote in the output name is no problem" eval 'test "$status" -eq 0 && is_svg "it'"'"'s.svg"'
+
 # Files that cannot be read: a message, exit status 1, no traceback.
 run plot missing.h5 energy -o x.png
 check "a missing file: exit 1 with its name, no traceback" \

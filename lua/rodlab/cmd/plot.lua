@@ -100,7 +100,8 @@ local fn = plot.kinds[what] or usage_error("plot: unknown plot '" .. what .. "'"
 if what ~= "compare" and #positional > 1 then
   usage_error(string.format("plot: %s takes one file (got %d); compare draws several", what, #positional))
 end
-if not plot.terminal(out) then usage_error("plot: output '" .. out .. "' must end in .png or .svg") end
+local bad = plot.output_problem(out)
+if bad then usage_error("plot: -o " .. bad) end
 
 local files = {}
 for k, path in ipairs(positional) do
