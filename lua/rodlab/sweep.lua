@@ -5,11 +5,17 @@
 --
 -- Files, for output = NAME:
 --   NAME/<case>.h5       the case's own output (the `out` its run gets)
---   NAME/<case>.result   its record (params, status, message, values),
---                        written when the case ends: a resumed sweep skips
---                        the cases whose record says done
+--   NAME/<case>.result   its record (params, status, message, values, and
+--                        the key of the script and parameters it ran with),
+--                        written whole (a temporary file renamed) when the
+--                        case ends: a resumed sweep skips the cases whose
+--                        record says done under the same key, and runs again
+--                        those whose record is stale, unreadable or absent
 --   NAME/sweep.manifest  every case, for rodlab sweep-merge
---   NAME/.tasks/         one marker per finished task of a job array
+--   NAME/sweep.lock      held by the processes of the run (rodlab.lock):
+--                        a second sweep on NAME meanwhile is refused
+--   NAME/.tasks/         one marker per finished task of a job array, with
+--                        the cases it skipped
 --   NAME.h5, NAME.csv    the results table
 local sweep = {}
 
@@ -82,12 +88,32 @@ local function encode(v)
   return table.concat(out)
 end
 
-local function decode(text, what)
+-- The table text holds, or nil and why not.
+local function try_decode(text, what)
   local chunk, err = load(text, "=" .. what, "t", {})
-  if not chunk then fail("cannot read " .. what .. ": " .. err) end
+  if not chunk then return nil, err end
   local ok, v = pcall(chunk)
-  if not ok or type(v) ~= "table" then fail("cannot read " .. what .. ": " .. tostring(v)) end
+  if not ok then return nil, tostring(v) end
+  if type(v) ~= "table" then return nil, text == "" and "the file is empty" or "no table in it" end
   return v
+end
+
+local function decode(text, what)
+  local v, err = try_decode(text, what)
+  if not v then fail("cannot read " .. what .. ": " .. err) end
+  return v
+end
+
+-- The record of a case at path: the record, or nil and why there is none
+-- to take (nil, nil: no file).
+local function read_record(path, text)
+  if not text then return nil end
+  local rec, err = try_decode(text, path)
+  if rec and (type(rec.status) ~= "string" or type(rec.params) ~= "table"
+              or type(rec.values) ~= "table") then
+    rec, err = nil, "not a case's record"
+  end
+  return rec, err and ("its record " .. path .. " is unreadable (" .. err .. ")")
 end
 
 local function read_file(path)
@@ -98,16 +124,33 @@ local function read_file(path)
   return text
 end
 
--- Write path whole or not at all: a temporary file renamed over it.
+-- Write path whole or not at all: a temporary file, written, flushed and
+-- closed without an error (a full disk shows at the flush or the close),
+-- renamed over it.
 local function write_file(path, text, tag)
   local tmp = path .. ".tmp" .. (tag or "")
   local f, err = io.open(tmp, "wb")
   if not f then fail("cannot write " .. err) end
   local ok, werr = f:write(text)
-  f:close()
-  if not ok then fail("cannot write " .. tmp .. ": " .. tostring(werr)) end
+  if ok then ok, werr = f:flush() end
+  local cok, cerr = f:close()
+  if ok and not cok then ok, werr = nil, cerr end
+  if not ok then
+    os.remove(tmp)
+    fail("cannot write " .. path .. ": " .. tostring(werr))
+  end
   local rok, rerr = os.rename(tmp, path)
-  if not rok then fail("cannot rename " .. tmp .. ": " .. tostring(rerr)) end
+  if not rok then
+    os.remove(tmp)
+    fail("cannot rename " .. tmp .. ": " .. tostring(rerr))
+  end
+end
+
+-- FNV-1a, 64 bits, of s: the key of a record (not a secret).
+local function hash(s)
+  local h = -3750763034362895579 -- 0xcbf29ce484222325
+  for i = 1, #s do h = (h ~ s:byte(i)) * 1099511628211 end
+  return string.format("%016x", h)
 end
 
 local function mkdir(path)
@@ -325,20 +368,31 @@ end
 
 local function record_path(dir, case) return dir .. "/" .. case.name .. ".result" end
 
--- Run this share's cases (or take their records); returns the records.
+-- Run this share's cases (or take their records); returns the records and
+-- the indices of the cases skipped.
 local function run_share(spec, cases, part, nparts)
-  local dir, records = spec.output, {}
+  local dir, records, skipped = spec.output, {}, {}
   for _, case in ipairs(cases) do
     if (case.index - 1) % nparts == part then
       local path, out = record_path(dir, case), dir .. "/" .. case.name .. ".h5"
-      local old = spec.resume ~= false and read_file(path)
-      local rec = old and decode(old, path)
-      if rec and (rec.status == "done" or rec.status == "skipped") then
+      local rec, why
+      if spec.resume ~= false then rec, why = read_record(path, read_file(path)) end
+      if rec and rec.status == "done" and rec.key ~= case.key then
+        rec, why = nil, "its record was made by another version of the script or with other "
+          .. "parameters"
+      end
+      if why then
+        print(string.format("sweep %s: case %d/%d %s: %s: running it again", dir, case.index,
+          #cases, case.name, why))
+      end
+      if rec and rec.status == "done" then
         rec.status, rec.seconds = "skipped", 0
+        skipped[#skipped + 1] = case.index
       else
         os.remove(out) -- what a killed or failed try left, and its ParaView file
         os.remove((out:gsub("%.h5$", "") .. ".xdmf"))
         rec = run_case(spec, case, out)
+        rec.key = case.key
         write_file(path, encode(rec))
       end
       print(string.format("sweep %s: case %d/%d %s: %s%s (%.2f s)", dir, case.index, #cases,
@@ -347,7 +401,7 @@ local function run_share(spec, cases, part, nparts)
       records[#records + 1] = rec
     end
   end
-  return records
+  return records, skipped
 end
 
 -- ---------- the results table ----------
@@ -429,25 +483,57 @@ end
 local function manifest_path(name) return name .. "/sweep.manifest" end
 
 -- The table of sweep `name` from the records in its folder: what
--- rodlab sweep-merge and the last task of a job array do. A case without a
--- record is "missing".
-function sweep.merge(name, tag)
+-- rodlab sweep-merge and the last task of a job array do (`skipped`: the
+-- indices of the cases its tasks skipped, as a serial run lists them). A
+-- case without a record, or with one that cannot be read, is "missing".
+function sweep.merge(name, tag, skipped)
   local path = manifest_path(name)
   local text = read_file(path)
   if not text then fail("no " .. path .. ": is '" .. name .. "' the output of a sweep?") end
   local m = decode(text, path)
   local records = {}
+  local was_skipped = {}
+  for _, i in ipairs(skipped or {}) do was_skipped[i] = true end
   for _, case in ipairs(m.cases) do
     local rpath = record_path(name, case)
-    local rtext = read_file(rpath)
-    records[#records + 1] = rtext and decode(rtext, rpath)
+    local rec, why = read_record(rpath, read_file(rpath))
+    if rec and was_skipped[case.index] then rec.status = "skipped" end
+    records[#records + 1] = rec
       or { index = case.index, name = case.name, params = case.params, status = "missing",
-           message = "no record: the case's task did not finish", values = {} }
+           message = why or "no record: the case's task did not finish", values = {} }
   end
   return write_table(name, m.names, records, tag)
 end
 
 -- ---------- rodlab.sweep ----------
+
+-- The lock of the sweep's folder for this run: the tasks of a job array
+-- share it (their run's id), over MPI rank 0 holds it.
+local SLURM_IDS = 1 << 32 -- Slurm's job ids after the process ids
+local function lock(name, t)
+  local run
+  if t then
+    local id = tonumber(t.run:match("%d+$"))
+    run = t.run:find("^slurm") and SLURM_IDS + id or id
+  elseif rodlab.mpi.rank() ~= 0 then
+    return nil
+  end
+  local l, err, holder = rodlab.lock(name .. "/sweep.lock", run)
+  if l then return l end
+  if holder == 0 then fail(err) end
+  fail(string.format("'%s' is the output of another sweep running now (%s): let it end, or give "
+    .. "this one another output", name, holder >= SLURM_IDS and "Slurm job " .. (holder - SLURM_IDS)
+    or "pid " .. holder))
+end
+
+-- The key of every record of this run: the script's source (and the
+-- scenario's), and every parameter given on the command line.
+local function run_key(spec)
+  local parts = { select(2, rodlab.scenario()) or "" }
+  if spec.scenario then parts[2] = read_file(spec.scenario) or "" end
+  parts[#parts + 1] = encode(rodlab.args())
+  return table.concat(parts, "\0")
+end
 
 function sweep.run(spec)
   check_spec(spec)
@@ -456,6 +542,9 @@ function sweep.run(spec)
   local name = spec.output
   mkdir(name)
   local t = task()
+  local held <close> = lock(name, t)
+  local key = run_key(spec)
+  for _, c in ipairs(cases) do c.key = hash(key .. "\0" .. encode(c.params)) end
   local size, rank = rodlab.mpi.size(), rodlab.mpi.rank()
   local part, nparts = rank, size
   if t then part, nparts = t.index * size + rank, t.count * size end
@@ -463,16 +552,19 @@ function sweep.run(spec)
   for i, c in ipairs(cases) do list[i] = { index = c.index, name = c.name, params = c.params } end
   -- the same text from every process: a rename over it changes nothing
   write_file(manifest_path(name), encode({ names = spec._names, cases = list }), part)
-  local records = run_share(spec, cases, part, nparts)
+  local records, skipped = run_share(spec, cases, part, nparts)
   if t then -- a job array: the last task to finish writes the table
     local dir = name .. "/.tasks"
     mkdir(dir)
     local function marker(p) return string.format("%s/%s.%d-of-%d", dir, t.run, p, nparts) end
-    write_file(marker(part), "done\n", part)
+    write_file(marker(part), encode({ skipped = skipped }), part)
+    local all = {}
     for p = 0, nparts - 1 do
-      if not read_file(marker(p)) then return nil end
+      local text = read_file(marker(p))
+      if not text then return nil end
+      for _, i in ipairs(decode(text, marker(p)).skipped or {}) do all[#all + 1] = i end
     end
-    local result = sweep.merge(name, part)
+    local result = sweep.merge(name, part, all)
     for p = 0, nparts - 1 do os.remove(marker(p)) end
     return result
   end

@@ -13,7 +13,9 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
+#include "util/lock.h"
 #include "util/path.h"
 #include "version.h"
 
@@ -513,6 +515,63 @@ static int l_check_path(lua_State *L) {
   return 1;
 }
 
+/* ---------- run locks ---------- */
+
+#define LOCK_MT "rodlab.lock"
+
+/* lock:close(), __close, __gc: lets go (once). */
+static int lock_close(lua_State *L) {
+  int *fd = luaL_checkudata(L, 1, LOCK_MT);
+  if (*fd >= 0) close(*fd);
+  *fd = -1;
+  return 0;
+}
+
+/*
+** rodlab.lock(path [, run = this process' id]) -> lock, run | nil, message,
+** holder: run `run`'s share of the lock on the file path (util/lock.h),
+** held until lock:close() or the process ends; refused while a process of
+** another run holds it (holder: that run's id).
+*/
+static int l_lock(lua_State *L) {
+  const char *path = rl_lua_check_path(L, 1, "rodlab.lock");
+  lua_Integer run = rl_lua_checkrange(L, 2, "rodlab.lock", "the run", (lua_Integer)getpid(), 1,
+                                      (lua_Integer)(RL_LOCK_MAX_RUN - 1));
+  int *fd = lua_newuserdatauv(L, sizeof *fd, 0);
+  *fd = -1;
+  luaL_setmetatable(L, LOCK_MT);
+  long long holder;
+  rl_err err;
+  if (rl_lock_run(path, (long long)run, fd, &holder, &err)) {
+    luaL_pushfail(L);
+    lua_pushfstring(L, "rodlab.lock: %s", err.msg);
+    lua_pushinteger(L, (lua_Integer)holder);
+    return 3;
+  }
+  lua_pushinteger(L, run);
+  return 2;
+}
+
+static void open_lock(lua_State *L) {
+  static const luaL_Reg methods[] = {
+    {"close", lock_close}, {"__close", lock_close}, {"__gc", lock_close}, {NULL, NULL}
+  };
+  luaL_newmetatable(L, LOCK_MT);
+  luaL_setfuncs(L, methods, 0);
+  lua_pushvalue(L, -1);
+  lua_setfield(L, -2, "__index");
+  lua_pop(L, 1);
+}
+
+/* rodlab.scenario() -> path, source | nil: the scenario that output files
+   record now (rodlab run's script, or rodlab.with_scenario's). */
+static int l_scenario(lua_State *L) {
+  if (lua_getfield(L, LUA_REGISTRYINDEX, SCENARIO_KEY) != LUA_TTABLE) return 0;
+  lua_getfield(L, -1, "path");
+  lua_getfield(L, -2, "source");
+  return 2;
+}
+
 /*
 ** rodlab.with_scenario(path, fn, ...) -> the results of fn(...), run with path
 ** and its text recorded as the scenario of every output file fn writes (as
@@ -739,11 +798,14 @@ static const luaL_Reg rodlab_funcs[] = {
   {"with_scenario", l_with_scenario},
   {"mkdir", l_mkdir},
   {"check_path", l_check_path},
+  {"lock", l_lock},
+  {"scenario", l_scenario},
   {NULL, NULL}
 };
 
 int luaopen_rodlab(lua_State *L) {
   new_caller(L);
+  open_lock(L);
   luaL_newlib(L, rodlab_funcs);
   lua_pushstring(L, RL_VERSION);
   lua_setfield(L, -2, "version");

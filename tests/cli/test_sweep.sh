@@ -45,6 +45,9 @@ check "a second run skips the done cases, runs the failed ones again" \
   has out "table sw.h5: 0 done, 2 skipped, 4 failed"
 check "and keeps their values" bash -c "sed 's/,skipped,/,done,/' sw.csv | cmp -s - ref.csv"
 
+cp sw.h5 resumed.h5
+cp sw.csv resumed.csv
+
 mkdir jobs slurm mpi2 mpi3
 (cd jobs && "$rodlab" run --jobs 3 "$sweep" out=sw) >out 2>err
 status=$?
@@ -53,6 +56,83 @@ check "--jobs 3: the same table, byte for byte" same jobs
 check "--jobs 3: one table written" [ "$(grep -c '^table' out)" -eq 1 ]
 check "--jobs 3: each case ran once" [ "$(grep -c ': case ' out)" -eq 6 ]
 check "--jobs 3: no task markers left" [ -z "$(ls -A jobs/sw/.tasks)" ]
+(cd jobs && "$rodlab" run --jobs 3 "$sweep" out=sw) >out 2>err
+check "--jobs 3 resumed: the done cases skipped, as serially" has out "table sw.h5: 0 done, 2 skipped, 4 failed"
+check "--jobs 3 resumed: the same table as the serial resumed one, byte for byte" \
+  eval 'cmp -s resumed.h5 jobs/sw.h5 && cmp -s resumed.csv jobs/sw.csv'
+(cd jobs && "$rodlab" run --jobs 3 "$sweep" out=sw) >out 2>err
+check "--jobs 3 resumed twice: the same table again" \
+  eval 'cmp -s resumed.h5 jobs/sw.h5 && cmp -s resumed.csv jobs/sw.csv'
+
+# A resumed sweep takes a record only if it was made by the same script with
+# the same parameters: another value of a parameter the sweep does not vary,
+# or an edited script, runs every case again.
+mkdir stale
+(cd stale && "$rodlab" run "$sweep" out=sw) >out 2>err
+(cd stale && "$rodlab" run "$sweep" out=sw steps=60) >out 2>err
+check "another value of a parameter: nothing skipped" has out "table sw.h5: 2 done, 0 skipped, 4 failed"
+check "... saying why the case runs again" \
+  has out "case 1/6 a=0.0015_dt=1e-7: its record was made by another version of the script or with other parameters: running it again"
+check "... and the results are the new ones" grep -q '^1,a=0.0015_dt=1e-7,0.0015,1e-7,done,,.*,n=20,1,60,' stale/sw.csv
+(cd stale && "$rodlab" run "$sweep" out=sw steps=60) >out 2>err
+check "the same parameters again: skipped" has out "table sw.h5: 0 done, 2 skipped, 4 failed"
+{ cat "$sweep"; echo "-- an edit"; } >stale/edited.lua
+(cd stale && "$rodlab" run edited.lua out=sw steps=60) >out 2>err
+check "an edited script: nothing skipped" has out "table sw.h5: 2 done, 0 skipped, 4 failed"
+
+# A record that cannot be read (a disk that filled, a crash of the machine)
+# is no reason to stop: the case runs again, with a message.
+: >"stale/sw/a=0.0015_dt=1e-7.result"
+echo "return {" >"stale/sw/a=0.0035_dt=1e-7.result"
+(cd stale && "$rodlab" run edited.lua out=sw steps=60) >out 2>err
+status=$?
+check "empty and malformed records: exit 0, those cases run again" \
+  eval '[ $status -eq 0 ] && has out "table sw.h5: 2 done, 0 skipped, 4 failed"'
+check "... saying the record is unreadable" \
+  has out "case 1/6 a=0.0015_dt=1e-7: its record sw/a=0.0015_dt=1e-7.result is unreadable (the file is empty): running it again"
+check "... each" has out "a=0.0035_dt=1e-7: its record sw/a=0.0035_dt=1e-7.result is unreadable ("
+: >"stale/sw/a=0.0015_dt=1e-7.result"
+(cd stale && "$rodlab" sweep-merge sw) >out 2>err
+status=$?
+check "sweep-merge: an unreadable record is a missing case, exit 1" \
+  eval '[ $status -eq 1 ] && grep -q "^1,a=0.0015_dt=1e-7,.*,missing,its record .*is unreadable" stale/sw.csv'
+
+# Two sweeps on one output at once: the second is refused, naming the first,
+# which ends with every case done.
+mkdir lock
+cat >lock/slow.lua <<'EOF'
+local t = rodlab.sweep { output = "lk", params = { k = { 1, 2, 3 } }, run = function(p)
+  if p.k == 1 then
+    io.open("started", "w"):close()
+    for _ = 1, 200 do -- until the test says go, 20 s at most
+      if io.open("go") then break end
+      os.execute("sleep 0.1")
+    end
+  end
+  return { v = p.k }
+end }
+if t then print(string.format("table: %d done, %d failed", t.counts.done, t.counts.failed)) end
+EOF
+(cd lock && exec "$rodlab" run slow.lua) >lock.out 2>lock.err &
+first=$!
+for _ in $(seq 100); do [ -e lock/started ] && break; sleep 0.1; done
+(cd lock && "$rodlab" run slow.lua) >out 2>err
+status=$?
+check "a second sweep on the same output is refused (exit 1)" [ $status -eq 1 ]
+check "... naming the first one's pid" \
+  has err "rodlab.sweep: 'lk' is the output of another sweep running now (pid $first)"
+(cd lock && "$rodlab" run --jobs 2 slow.lua) >out 2>err
+status=$?
+check "... also as --jobs 2 (exit 1, each job says why)" \
+  eval '[ $status -eq 1 ] && [ "$(grep -c "another sweep running now (pid $first)" err)" -eq 2 ]'
+touch lock/go
+wait $first
+status=$?
+check "the first sweep exits 0 with every case done" \
+  eval '[ $status -eq 0 ] && grep -q "table: 3 done, 0 failed" lock.out'
+check "... and its table says so" eval '[ "$(grep -c ",done," lock/lk.csv)" -eq 3 ]'
+(cd lock && "$rodlab" run --jobs 2 slow.lua) >out 2>err
+check "once it ended, the output can be resumed, by --jobs too" has out "table: 0 done, 0 failed"
 
 "$rodlab" run --jobs 0 "$sweep" >out 2>err
 status=$?
