@@ -8,7 +8,10 @@
 # succeeds even if its .xdmf could not be written (a warning); the file is
 # absent or has records equal, bit for bit, to those of a reference run on
 # the normal disk; a .xdmf is whole and describes no record the file lacks;
-# no .part file is left. Needs root (mount); skipped otherwise.
+# no .part file is left. Then a sweep on a disk with room for 0 to 3 small
+# files: it fails with the file and the cause, leaves no empty or partial
+# record, and once there is room a second run completes every case.
+# Needs root (mount); skipped otherwise.
 # $1 is the rodlab binary, $2 the source directory.
 source "$(dirname "$0")/harness.bash"
 src=$(realpath "$2")
@@ -48,6 +51,29 @@ for size in 16 48 96 192 320 512 768 1024 1280 1600 2300 4000; do
     fi
   fi
   check "$size KiB: no .part file left" eval '! ls "$mnt" | grep -q "\.part$"'
+  umount "$mnt"
+done
+
+cat >fullsweep.lua <<'EOF'
+local t = rodlab.sweep { output = rodlab.arg("out"), params = { k = { 1, 2, 3, 4 } },
+                         run = function(p) return { v = p.k } end }
+if t then print(string.format("table: %d done, %d skipped", t.counts.done, t.counts.skipped)) end
+EOF
+for room in 0 1 2 3; do
+  mount -t tmpfs -o size=128k tmpfs "$mnt"
+  dd if=/dev/zero of="$mnt/fill" bs=4k >/dev/null 2>&1 # until the disk is full
+  truncate -s "-$((4 * room))k" "$mnt/fill"
+  "$rodlab" run fullsweep.lua out="$mnt/sw" >"$tmp/out" 2>"$tmp/err"
+  status=$?
+  check "sweep, room for $room files: exit 1, naming the file and the cause" \
+    eval 'test "$status" -eq 1 && has err "No space left on device" && has err "$mnt/sw"'
+  check "... no empty or partial record left" \
+    eval '! find "$mnt" -name "*.result*" -size -1 | grep -q . && ! find "$mnt" -name "*.tmp*" | grep -q .'
+  rm "$mnt/fill"
+  "$rodlab" run fullsweep.lua out="$mnt/sw" >"$tmp/out" 2>"$tmp/err"
+  status=$?
+  check "... with room, the second run completes every case" \
+    eval 'test "$status" -eq 0 && has out "table: " && [ "$(grep -c ",done,\|,skipped," "$mnt/sw.csv")" -eq 4 ]'
   umount "$mnt"
 done
 finish_checks
