@@ -22,7 +22,7 @@ local sweep = {}
 local RESERVED = { case = true, name = true, status = true, message = true }
 local spec_keys = { params = true, cases = true, order = true, output = true, run = true,
                     scenario = true, output_param = true, results = true, name = true,
-                    resume = true }
+                    resume = true, unkeyed = true }
 
 local function fail(msg) error("rodlab.sweep: " .. msg, 0) end
 
@@ -268,6 +268,9 @@ local function check_spec(spec)
   if spec.results ~= nil and type(spec.results) ~= "function" then fail("'results' must be a function(value, p)") end
   if spec.name ~= nil and type(spec.name) ~= "function" then fail("'name' must be a function(p) -> string") end
   if spec.resume ~= nil and type(spec.resume) ~= "boolean" then fail("'resume' must be true or false") end
+  if spec.unkeyed ~= nil and type(spec.unkeyed) ~= "table" then
+    fail("'unkeyed' must be a list of the names of command-line parameters")
+  end
 end
 
 -- ---------- which share of the cases this process runs ----------
@@ -514,7 +517,7 @@ local function lock(name, t)
   local run
   if t then
     local id = tonumber(t.run:match("%d+$"))
-    run = t.run:find("^slurm") and SLURM_IDS + id or id
+    run = t.run:find("^slurm") and SLURM_IDS + id or id > 0 and id or nil
   elseif rodlab.mpi.rank() ~= 0 then
     return nil
   end
@@ -527,11 +530,14 @@ local function lock(name, t)
 end
 
 -- The key of every record of this run: the script's source (and the
--- scenario's), and every parameter given on the command line.
+-- scenario's), and every parameter given on the command line but those
+-- spec.unkeyed names (how the sweep runs: they change no case's results).
 local function run_key(spec)
   local parts = { select(2, rodlab.scenario()) or "" }
   if spec.scenario then parts[2] = read_file(spec.scenario) or "" end
-  parts[#parts + 1] = encode(rodlab.args())
+  local args = rodlab.args()
+  for _, k in ipairs(spec.unkeyed or {}) do args[k] = nil end
+  parts[#parts + 1] = encode(args)
   return table.concat(parts, "\0")
 end
 

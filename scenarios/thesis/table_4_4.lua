@@ -24,6 +24,7 @@ local t = rodlab.sweep {
   output = P.output,
   name = function(p) return T.id .. "_" .. tostring(p.a3) end,
   resume = P.resume,
+  unkeyed = { "resume", "values" }, -- they change no case's result
   run = function(p, out) return thesis.table_case(P, T, p.a3, out) end,
 }
 return thesis.table_result(T, P, t, thesis.now() - t0)
