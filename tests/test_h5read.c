@@ -2,13 +2,16 @@
 ** The reader against crafted files (h5read.h): a file must not make it
 ** read another file (external links, external storage, virtual datasets),
 ** a claimed shape must not make a size wrap, a corrupted global heap
-** collection must be refused rather than read past or looped over, and an
-** empty name is no name. Each file is made with the HDF5 API here.
+** collection must be refused rather than read past or looped over, a
+** shape that claims more values than the file stores must not make it
+** allocate them, and an empty name is no name. Each file is made with the
+** HDF5 API here.
 */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 
 #include <hdf5.h>
 
@@ -280,11 +283,112 @@ static void test_strings(void) {
   rl_h5file_close(r);
 }
 
+/* A 1-D dataset of doubles claiming n values, of which the first `written`
+   are written (chunked by chunk, contiguous if chunk is 0). */
+static void claiming(hid_t f, const char *name, hsize_t n, hsize_t chunk, hsize_t written) {
+  hsize_t max = H5S_UNLIMITED;
+  hid_t sp = H5Screate_simple(1, &n, chunk ? &max : NULL);
+  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  if (chunk) H5Pset_chunk(dcpl, 1, &chunk);
+  hid_t d = H5Dcreate2(f, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  if (written) {
+    double *v = malloc(written * sizeof *v);
+    for (hsize_t i = 0; i < written; i++) v[i] = (double)i;
+    hsize_t start = 0;
+    hid_t mem = H5Screate_simple(1, &written, NULL);
+    H5Sselect_hyperslab(sp, H5S_SELECT_SET, &start, NULL, &written, NULL);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, mem, sp, H5P_DEFAULT, v);
+    H5Sclose(mem);
+    free(v);
+  }
+  H5Dclose(d);
+  H5Pclose(dcpl);
+  H5Sclose(sp);
+}
+
+/* Reads dataset name as the Lua binding does: its shape, then a buffer of
+   that many values (never more than 1e8: this test must not exhaust the
+   machine); returns the values read, or -1 with err. */
+static long read_as_binding(rl_h5file *r, const char *name, double *first, rl_err *err) {
+  int rank;
+  size_t dims[RL_H5_MAXRANK], count = 1;
+  if (rl_h5file_dims(r, name, &rank, dims, err) < 0) return -1;
+  for (int i = 0; i < rank; i++) count *= dims[i];
+  if (count > 100000000) {
+    snprintf(err->msg, sizeof err->msg, "the shape of %zu values was accepted", count);
+    return -1;
+  }
+  double *buf = malloc((count ? count : 1) * sizeof *buf);
+  int rc = rl_h5file_read(r, name, buf, count, err);
+  if (rc == 0 && count > 0) *first = buf[count - 1];
+  free(buf);
+  return rc < 0 ? -1 : (long)count;
+}
+
+/* Shapes claiming far more values than are stored (a 0.5 MB file claiming
+   5e7 or 1e9 doubles) are refused before anything is allocated: the peak
+   memory stays far below what the claims imply. A file that stores what it
+   claims, or all but the chunk a killed run was writing, reads. */
+static void test_claims(void) {
+  const char *path = "test_h5read_claims.h5";
+  hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  claiming(f, "nothing_stored", 50000000, 1024, 0);
+  claiming(f, "half_a_megabyte", 50000000, 1024, 65536);
+  claiming(f, "a_billion", 1000000000, 1024, 65536);
+  claiming(f, "contiguous_unwritten", 50000000, 0, 0);
+  claiming(f, "all_stored", 5000, 1024, 5000);
+  claiming(f, "last_chunk_missing", 5000, 1024, 4096);
+  claiming(f, "contiguous", 5000, 0, 5000);
+  hid_t vl = H5Tcopy(H5T_C_S1);
+  H5Tset_size(vl, H5T_VARIABLE);
+  hsize_t n = 100000000, max = H5S_UNLIMITED, chunk = 1024;
+  hid_t sp = H5Screate_simple(1, &n, &max);
+  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(dcpl, 1, &chunk);
+  hid_t d = H5Dcreate2(f, "strings", vl, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  H5Dclose(d);
+  H5Pclose(dcpl);
+  H5Sclose(sp);
+  H5Tclose(vl);
+  H5Fclose(f);
+
+  rl_err err = {0};
+  rl_h5file *r = rl_h5file_open(path, &err);
+  CHECK(r != NULL, "open: %s", err.msg);
+  if (!r) return;
+  static const char *const refused_names[] = {"nothing_stored", "half_a_megabyte", "a_billion",
+                                              "contiguous_unwritten"};
+  for (size_t i = 0; i < sizeof refused_names / sizeof *refused_names; i++) {
+    char name[64];
+    double last = 0;
+    snprintf(name, sizeof name, "/%s", refused_names[i]);
+    long got = read_as_binding(r, name, &last, &err);
+    CHECK(got < 0 && strstr(err.msg, "values but stores at most") && strstr(err.msg, name),
+          "%s: %ld values, '%s'", name, got, err.msg);
+  }
+  double last = 0;
+  CHECK(read_as_binding(r, "/all_stored", &last, &err) == 5000 && last == 4999,
+        "a dataset that stores its values reads: %s", err.msg);
+  CHECK(read_as_binding(r, "/contiguous", &last, &err) == 5000 && last == 4999,
+        "a contiguous one too: %s", err.msg);
+  CHECK(read_as_binding(r, "/last_chunk_missing", &last, &err) == 5000 && last == 0,
+        "a dataset whose last chunk was not written reads it as fill values: %s", err.msg);
+  size_t count, total;
+  CHECK(rl_h5file_strings(r, "/strings", NULL, 0, NULL, 0, &count, &total, &err) < 0 &&
+        strstr(err.msg, "values but stores at most"), "1e8 unstored strings: %s", err.msg);
+  rl_h5file_close(r);
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  /* the claims would take 400 MB (5e7 doubles) and 8 GB (1e9) */
+  CHECK(ru.ru_maxrss < 200 * 1024, "peak memory %ld KiB", ru.ru_maxrss);
+}
+
 int main(void) {
   rl_h5_quiet();
   test_other_files();
   test_sizes();
   test_global_heap();
   test_strings();
+  test_claims();
   return check_report("test_h5read");
 }

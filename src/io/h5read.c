@@ -439,6 +439,55 @@ static int fits_in_memory(int rank, const hsize_t *dims) {
   return 1;
 }
 
+/*
+** Whether the file stores the claimed values of dataset d: a shape costs
+** nothing to claim (a chunked dataset's chunks are written when they get
+** values, a contiguous one's storage when it is written), and HDF5 hands
+** out its fill value for what is not stored. Values stored are at most the
+** storage's bytes over the type's size (contiguous, compact) or the
+** allocated chunks times the values of a chunk (chunked, whatever its
+** filters). A chunked dataset may claim one chunk more, of at most
+** UNSTORED_MAX values: the one a killed run was writing.
+*/
+#define UNSTORED_MAX ((hsize_t)1 << 17)
+
+static int stored(rl_h5file *f, hid_t d, hid_t type, hid_t space, const char *path,
+                  hsize_t claimed, rl_err *err) {
+  if (claimed == 0) return 0;
+  hid_t dcpl = H5Dget_create_plist(d);
+  H5D_layout_t layout = dcpl < 0 ? H5D_LAYOUT_ERROR : H5Pget_layout(dcpl);
+  hsize_t held = 0, chunk[H5S_MAX_RANK], nchunks;
+  int rc = 0;
+  if (layout == H5D_CHUNKED) {
+    int r = H5Pget_chunk(dcpl, H5S_MAX_RANK, chunk);
+    hsize_t per_chunk = 1;
+    for (int i = 0; i < r; i++) per_chunk *= chunk[i]; /* HDF5 caps a chunk at 4 GiB */
+    /* no overflow: each of the chunks counted is in the file */
+    if (r < 0 || H5Dget_num_chunks(d, space, &nchunks) < 0) rc = -1;
+    else held = nchunks * per_chunk + (per_chunk < UNSTORED_MAX ? per_chunk : UNSTORED_MAX);
+  } else if (layout == H5D_CONTIGUOUS || layout == H5D_COMPACT) {
+    size_t size = H5Tget_size(type);
+    held = size ? H5Dget_storage_size(d) / size : 0;
+  } else {
+    rc = -1;
+  }
+  if (dcpl >= 0) H5Pclose(dcpl);
+  if (rc < 0) return rl_h5_fail(err, f->path, "cannot read the storage of '%s'", path);
+  if (claimed > held) {
+    rl_err_set(err, RL_EIO, "dataset '%s' in '%s' claims %llu values but stores at most %llu: "
+               "not read", path, f->path, (unsigned long long)claimed, (unsigned long long)held);
+    return -1;
+  }
+  return 0;
+}
+
+/* The product of the dims (fits_in_memory checked that it does not wrap). */
+static hsize_t npoints(int rank, const hsize_t *dims) {
+  hsize_t n = 1;
+  for (int i = 0; i < rank; i++) n *= dims[i];
+  return n;
+}
+
 int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
                    size_t dims[RL_H5_MAXRANK], rl_err *err) {
   hid_t d = open_kind(f, dataset, H5I_DATASET, "dataset", err);
@@ -458,6 +507,8 @@ int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
   else if (!fits_in_memory(r, h))
     rl_err_set(err, RL_EIO, "dataset '%s' in '%s' has more values than memory can hold",
                dataset, f->path);
+  else if (stored(f, d, type, space, dataset, npoints(r, h), err) < 0)
+    ;
   else {
     *rank = r;
     for (int i = 0; i < r; i++) dims[i] = (size_t)h[i];
@@ -550,6 +601,7 @@ int rl_h5file_strings(rl_h5file *f, const char *dataset, char *text, size_t text
                f->path, STRINGS_MAX);
     goto done;
   }
+  if (stored(f, d, type, space, dataset, dim, err) < 0) goto done;
   *n = (size_t)dim;
   if (dim == 0) {
     rc = 0;

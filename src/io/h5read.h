@@ -39,7 +39,10 @@ long rl_h5file_member(rl_h5file *f, const char *group, size_t idx, char *name,
 /* Shape of a numeric dataset (rank 0 for a scalar) and its contents as
    doubles, row-major; count must be the product of the dims. A shape whose
    product, in doubles, has no size in bytes is refused: the product of the
-   dims of a shape rl_h5file_dims returns does not wrap. */
+   dims of a shape rl_h5file_dims returns does not wrap. So is a shape that
+   claims more values than the file stores (unwritten chunks or storage,
+   beyond the one chunk a killed run may not have written): a small file
+   cannot make a reader allocate what it does not hold. */
 int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
                    size_t dims[RL_H5_MAXRANK], rl_err *err);
 int rl_h5file_read(rl_h5file *f, const char *dataset, double *buf, size_t count,
