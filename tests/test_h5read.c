@@ -92,6 +92,22 @@ static void test_other_files(void) {
       CHECK(kind == RL_H5_OTHER, "the link %s is listed as 'other', not followed", name);
     }
   }
+  /* the same names and kinds in one pass */
+  char text[256];
+  size_t ends[8], nn, total;
+  int kinds[8];
+  CHECK(rl_h5file_member_names(r, "/", NULL, 0, NULL, NULL, 0, &nn, &total, &err) == 0 &&
+        nn == count && total < sizeof text, "member names: %zu, %s", nn, err.msg);
+  CHECK(rl_h5file_member_names(r, "/", text, sizeof text, ends, kinds, 8, &nn, &total, &err) == 0,
+        "%s", err.msg);
+  for (size_t i = 0, start = 0; i < nn && i < count; start = ends[i], i++) {
+    char name[64];
+    int kind;
+    rl_h5file_member(r, "/", i, name, sizeof name, &kind, &err);
+    CHECK(strlen(name) == ends[i] - start && memcmp(name, text + start, ends[i] - start) == 0 &&
+          kind == kinds[i], "member %zu: %s (%d), %.*s (%d)", i, name, kind,
+          (int)(ends[i] - start), text + start, kinds[i]);
+  }
   rl_h5file_close(r);
 }
 

@@ -636,6 +636,90 @@ done:
   return rc;
 }
 
+/*
+** {==================================================================
+** Names in one pass
+** ===================================================================
+**
+** rl_h5file_member and rl_h5file_attr_name look their name up by index,
+** and HDF5 sorts every name of the group or object for each lookup: 3000
+** parameters listed one by one cost 3000 sorts. These list all names (and
+** kinds) in one walk over the names in order.
+*/
+
+typedef struct name_walk {
+  rl_h5file *f;
+  char *text;
+  size_t text_cap, *ends, ends_cap, n, total;
+  int *kinds;
+  int failed; /* a capacity or size limit was exceeded */
+} name_walk;
+
+static int walk_put(name_walk *w, const char *name) {
+  if (put_string(name, STRINGS_MAX, w->n, w->text, w->text_cap, w->ends, w->ends_cap,
+                 &w->total) < 0) {
+    w->failed = 1;
+    return -1;
+  }
+  w->n++;
+  return 0;
+}
+
+/* H5Literate's callback: the name and, if asked for, what it links to
+   (RL_H5_OTHER for a dangling or an external link, which is not followed). */
+static herr_t walk_link(hid_t g, const char *name, const H5L_info_t *info, void *ud) {
+  name_walk *w = ud;
+  if (w->text && w->kinds && w->n < w->ends_cap) {
+    hid_t o = H5Oopen(g, name, w->f->lapl);
+    H5I_type_t t = o < 0 ? H5I_BADID : H5Iget_type(o);
+    w->kinds[w->n] = t == H5I_GROUP ? RL_H5_GROUP : t == H5I_DATASET ? RL_H5_DATASET : RL_H5_OTHER;
+    if (o >= 0) H5Oclose(o);
+  }
+  return walk_put(w, name) < 0 ? -1 : 0;
+}
+
+static herr_t walk_attr(hid_t loc, const char *name, const H5A_info_t *info, void *ud) {
+  return walk_put(ud, name) < 0 ? -1 : 0;
+}
+
+static int walk_names(rl_h5file *f, const char *obj, int links, char *text, size_t text_cap,
+                      size_t *ends, int *kinds, size_t ends_cap, size_t *n, size_t *total,
+                      rl_err *err) {
+  hid_t o = links ? open_kind(f, obj, H5I_GROUP, "group", err)
+                  : open_object(f, obj, "object", err);
+  if (o < 0) return -1;
+  name_walk w = {f, text, text_cap, ends, ends_cap, 0, 0, kinds, 0};
+  hsize_t idx = 0;
+  herr_t rc = links ? H5Literate(o, H5_INDEX_NAME, H5_ITER_INC, &idx, walk_link, &w)
+                    : H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_INC, &idx, walk_attr, &w);
+  H5Oclose(o);
+  const char *what = links ? "members" : "attributes";
+  if (w.failed) {
+    rl_h5_detail(NULL, 0);
+    rl_err_set(err, RL_EIO, "the names of the %s of '%s' in '%s' %s", what, obj, f->path,
+               text ? "changed while they were read" : "take more than 1 GiB");
+    return -1;
+  }
+  if (rc < 0) return rl_h5_fail(err, f->path, "cannot list the %s of '%s'", what, obj);
+  rl_h5_detail(NULL, 0); /* a link not followed is a kind, not an error */
+  *n = w.n;
+  *total = w.total;
+  return 0;
+}
+
+int rl_h5file_member_names(rl_h5file *f, const char *group, char *text, size_t text_cap,
+                           size_t *ends, int *kinds, size_t ends_cap, size_t *n, size_t *total,
+                           rl_err *err) {
+  return walk_names(f, group, 1, text, text_cap, ends, kinds, ends_cap, n, total, err);
+}
+
+int rl_h5file_attr_names(rl_h5file *f, const char *obj, char *text, size_t text_cap,
+                         size_t *ends, size_t ends_cap, size_t *n, size_t *total, rl_err *err) {
+  return walk_names(f, obj, 0, text, text_cap, ends, NULL, ends_cap, n, total, err);
+}
+
+/* }================================================================== */
+
 /* Attributes. */
 
 static herr_t count_attr(hid_t loc, const char *name, const H5A_info_t *info, void *ud) {

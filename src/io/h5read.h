@@ -36,6 +36,20 @@ int rl_h5file_nmembers(rl_h5file *f, const char *group, size_t *count,
 long rl_h5file_member(rl_h5file *f, const char *group, size_t idx, char *name,
                       size_t namelen, int *kind, rl_err *err);
 
+/*
+** All the names of a group's members (an object's attributes), in name
+** order, in one pass, by the conventions of rl_h5file_strings: with text
+** NULL, *n gets their count and *total their bytes; otherwise name i ends at
+** ends[i] in text and, for members, kinds[i] (kinds may be NULL) is its
+** kind. Looking names up one by one (rl_h5file_member, rl_h5file_attr_name)
+** makes HDF5 sort all of them for each one.
+*/
+int rl_h5file_member_names(rl_h5file *f, const char *group, char *text, size_t text_cap,
+                           size_t *ends, int *kinds, size_t ends_cap, size_t *n, size_t *total,
+                           rl_err *err);
+int rl_h5file_attr_names(rl_h5file *f, const char *obj, char *text, size_t text_cap,
+                         size_t *ends, size_t ends_cap, size_t *n, size_t *total, rl_err *err);
+
 /* Shape of a numeric dataset (rank 0 for a scalar) and its contents as
    doubles, row-major; count must be the product of the dims. A shape whose
    product, in doubles, has no size in bytes is refused: the product of the

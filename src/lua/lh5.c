@@ -48,46 +48,47 @@ static int l_open(lua_State *L) {
   return 1;
 }
 
-/* A name of known length len from get (a member or an attribute name). */
-typedef long (*name_fn)(rl_h5file *f, const char *obj, size_t idx, char *buf,
-                        size_t buflen, rl_err *err);
-
-static long member_name(rl_h5file *f, const char *obj, size_t idx, char *buf,
-                        size_t buflen, rl_err *err) {
-  return rl_h5file_member(f, obj, idx, buf, buflen, NULL, err);
-}
-
-static void push_name(lua_State *L, const char *fn, rl_h5file *f, const char *obj,
-                      size_t idx, size_t len, name_fn get) {
+/* The names of a group's members (kinds != NULL) or of an object's
+   attributes, in one pass (rl_h5file_member_names): pushes a list of them
+   and, for members, a table name -> kind. */
+static void push_names(lua_State *L, const char *fn, rl_h5file *f, const char *obj,
+                       int members) {
+  static const char *const kinds[] = {"group", "dataset", "other"};
   rl_err err;
-  luaL_Buffer b;
-  char *p = luaL_buffinitsize(L, &b, len + 1);
-  if (get(f, obj, idx, p, len + 1, &err) < 0) luaL_error(L, "%s: %s", fn, err.msg);
-  luaL_pushresultsize(&b, len);
+  size_t n, total;
+  int rc = members ? rl_h5file_member_names(f, obj, NULL, 0, NULL, NULL, 0, &n, &total, &err)
+                   : rl_h5file_attr_names(f, obj, NULL, 0, NULL, 0, &n, &total, &err);
+  if (rc < 0) luaL_error(L, "%s: %s", fn, err.msg);
+  if (n > INT_MAX) luaL_error(L, "%s: '%s' has too many names for a Lua table", fn, obj);
+  char *text = lua_newuserdatauv(L, total + 1, 0);
+  size_t *ends = lua_newuserdatauv(L, (n + 1) * sizeof *ends, 0);
+  int *kind = members ? lua_newuserdatauv(L, (n + 1) * sizeof *kind, 0) : NULL;
+  const size_t cap_n = n, cap_text = total;
+  rc = members ? rl_h5file_member_names(f, obj, text, cap_text, ends, kind, cap_n, &n, &total, &err)
+               : rl_h5file_attr_names(f, obj, text, cap_text, ends, cap_n, &n, &total, &err);
+  if (rc < 0) luaL_error(L, "%s: %s", fn, err.msg);
+  lua_createtable(L, (int)n, 0);
+  if (members) lua_createtable(L, 0, (int)n);
+  for (size_t i = 0, start = 0; i < n; start = ends[i], i++) {
+    lua_pushlstring(L, text + start, ends[i] - start);
+    if (members) {
+      lua_pushvalue(L, -1);
+      lua_pushstring(L, kinds[kind[i]]);
+      lua_rawset(L, -4);
+      lua_rawseti(L, -3, (lua_Integer)i + 1);
+    } else {
+      lua_rawseti(L, -2, (lua_Integer)i + 1);
+    }
+  }
+  /* the buffers out from under the results */
+  for (int k = members ? 3 : 2; k > 0; k--) lua_remove(L, members ? -3 : -2);
 }
 
 /* file:list([group = "/"]) -> { names }, { name = "group" | "dataset" | "other" } */
 static int f_list(lua_State *L) {
   const char *fn = "rodlab.h5file:list";
   rl_h5file *f = check_open(L, fn);
-  const char *group = check_name(L, 2, fn, "/");
-  rl_err err;
-  size_t count;
-  if (rl_h5file_nmembers(f, group, &count, &err) < 0)
-    return luaL_error(L, "%s: %s", fn, err.msg);
-  static const char *const kinds[] = {"group", "dataset", "other"};
-  lua_createtable(L, hint(count), 0);
-  lua_createtable(L, 0, hint(count));
-  for (size_t i = 0; i < count; i++) {
-    int kind;
-    long len = rl_h5file_member(f, group, i, NULL, 0, &kind, &err);
-    if (len < 0) return luaL_error(L, "%s: %s", fn, err.msg);
-    push_name(L, fn, f, group, i, (size_t)len, member_name);
-    lua_pushvalue(L, -1);
-    lua_rawseti(L, -4, (lua_Integer)i + 1);
-    lua_pushstring(L, kinds[kind]);
-    lua_rawset(L, -3);
-  }
+  push_names(L, fn, f, check_name(L, 2, fn, "/"), 1);
   return 2;
 }
 
@@ -210,15 +211,11 @@ static int f_attrs(lua_State *L) {
   const char *fn = "rodlab.h5file:attrs";
   rl_h5file *f = check_open(L, fn);
   const char *obj = check_name(L, 2, fn, "/");
-  rl_err err;
-  size_t count;
-  if (rl_h5file_nattrs(f, obj, &count, &err) < 0)
-    return luaL_error(L, "%s: %s", fn, err.msg);
-  lua_createtable(L, 0, hint(count));
-  for (size_t i = 0; i < count; i++) {
-    long len = rl_h5file_attr_name(f, obj, i, NULL, 0, &err);
-    if (len < 0) return luaL_error(L, "%s: %s", fn, err.msg);
-    push_name(L, fn, f, obj, i, (size_t)len, rl_h5file_attr_name);
+  push_names(L, fn, f, obj, 0);
+  lua_Integer n = luaL_len(L, -1);
+  lua_createtable(L, 0, (int)n);
+  for (lua_Integer i = 1; i <= n; i++) {
+    lua_rawgeti(L, -2, i);
     push_attr(L, fn, f, obj, lua_tostring(L, -1));
     lua_rawset(L, -3);
   }

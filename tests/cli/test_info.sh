@@ -48,6 +48,23 @@ for item in "mu = 0.00089 pN s um^-2," "a = 35 35 35 pN um^2, b = 8000 8000 8000
   check "a pN-um-s file: info shows '$item'" has out "$item"
 done
 
+# 3000 parameters (each an attribute of /params): all listed, in name order.
+# Listing them took 22-32 s before the names were read in one pass (HDF5
+# sorted all names for each one looked up by index), 0.3 s after; the test
+# checks the output, not the time.
+cat >many.lua <<'LUA'
+for i = 1, 3000 do rodlab.arg("p" .. i) end
+local sim = rodlab.sim { rods = { rodlab.rod { n = 5, ds = 0.1 } }, mu = 1, eps = 0.5, dt = 1e-7 }
+sim:run { steps = 1, output = "many.h5" }
+LUA
+params=()
+for i in $(seq 3000); do params+=("p$i=$((7 * i))"); done
+"$rodlab" run many.lua "${params[@]}" >/dev/null 2>&1
+run info many.h5
+want="parameters  $(printf '%s\n' "${params[@]}" | LC_ALL=C sort -t= -k1,1 | tr '\n' ' ' | sed 's/ $//')"
+check "3000 parameters: exit 0, each listed once in name order" \
+  eval 'test "$status" -eq 0 && grep -qxF -- "$want" "$tmp/out"'
+
 run info --help
 check "info --help exits 0 with the usage" eval 'test "$status" -eq 0 && has out "usage: rodlab info FILE.h5"'
 run info
