@@ -6,6 +6,9 @@
 ** shape that claims more values than the file stores must not make it
 ** allocate them, and an empty name is no name. Each file is made with the
 ** HDF5 API here.
+**
+** `test_h5read craft RUN.h5 DIR` writes instead the crafted and malformed
+** variants of a rodlab output file RUN.h5 into DIR, for tests/cli/test_crafted.sh.
 */
 #include <stdint.h>
 #include <stdio.h>
@@ -399,7 +402,193 @@ static void test_claims(void) {
   CHECK(ru.ru_maxrss < 200 * 1024, "peak memory %ld KiB", ru.ru_maxrss);
 }
 
-int main(void) {
+/*
+** {==================================================================
+** Crafted variants of a rodlab output file
+** ===================================================================
+*/
+
+enum { DEL_ATTR, STR_ATTR, NUM_ATTR, DEL_LINK, NUM_DATA, STR_DATA, CLAIM };
+
+/* One variant: what is done to which object. For NUM_ATTR, nv values v;
+   for NUM_DATA, a dataset of rank dims (0: a scalar) of 0.5s; for CLAIM,
+   a chunked dataset of that shape with no value written. */
+typedef struct variant {
+  const char *name;
+  int op;
+  const char *obj, *what; /* the object, and the attribute or the link (in obj) */
+  int nv;
+  double v[3];
+  int rank;
+  hsize_t dims[3];
+} variant;
+
+static const variant variants[] = {
+  {"mu-string", STR_ATTR, "/", "mu"},
+  {"mu-two", NUM_ATTR, "/", "mu", 2, {1, 2}},
+  {"eps-string", STR_ATTR, "/", "eps"},
+  {"dt-missing", DEL_ATTR, "/", "dt"},
+  {"dt-string", STR_ATTR, "/", "dt"},
+  {"units-number", NUM_ATTR, "/", "units", 1, {7}},
+  {"units-unknown", STR_ATTR, "/", "units"},
+  {"method-number", NUM_ATTR, "/", "method", 1, {3}},
+  {"records-string", STR_ATTR, "/", "records"},
+  {"final_step-string", STR_ATTR, "/", "final_step"},
+  {"stop_reason-number", NUM_ATTR, "/", "stop_reason", 1, {1}},
+  {"version-numbers", NUM_ATTR, "/", "rodlab_version", 3, {1, 2, 3}},
+  {"scenario-number", NUM_ATTR, "/", "scenario_path", 1, {4}},
+  {"param-list", NUM_ATTR, "/params", "extra", 3, {1, 2, 3}},
+  {"n-missing", DEL_ATTR, "/rod1", "n"},
+  {"n-string", STR_ATTR, "/rod1", "n"},
+  {"n-negative", NUM_ATTR, "/rod1", "n", 1, {-5}},
+  {"n-fraction", NUM_ATTR, "/rod1", "n", 1, {2.5}},
+  {"n-huge", NUM_ATTR, "/rod1", "n", 1, {1e9}},
+  {"ds-string", STR_ATTR, "/rod1", "ds"},
+  {"a1-string", STR_ATTR, "/rod1", "a1"},
+  {"omega_kind-number", NUM_ATTR, "/rod1", "omega_kind", 1, {1}},
+  {"omega-one", NUM_ATTR, "/rod1", "omega", 1, {1}},
+  {"omega-missing", DEL_ATTR, "/rod1", "omega"},
+  {"kappa1-missing", DEL_ATTR, "/rod2", "kappa1"},
+  {"sigma-string", STR_ATTR, "/rod2", "sigma"},
+  {"tether_node-string", STR_ATTR, "/rod1", "tether_node"},
+  {"tether_node-fraction", NUM_ATTR, "/rod1", "tether_node", 1, {1.5}},
+  {"tether_stiffness-missing", DEL_ATTR, "/rod1", "tether_stiffness"},
+  {"tether_anchor-one", NUM_ATTR, "/rod1", "tether_anchor", 1, {0}},
+  {"ntethers-three", NUM_ATTR, "/rod1", "ntethers", 1, {3}},
+  {"ntethers-string", STR_ATTR, "/rod1", "ntethers"},
+  {"velocity-units-number", NUM_ATTR, "/rod1/velocities", "units", 1, {1}},
+  {"time-missing", DEL_LINK, "/", "time"},
+  {"time-strings", STR_DATA, "/", "time"},
+  {"time-2d", NUM_DATA, "/", "time", 0, {0}, 2, {4, 2}},
+  {"time-empty", NUM_DATA, "/", "time", 0, {0}, 1, {0}},
+  {"time-scalar", NUM_DATA, "/", "time", 0, {0}, 0},
+  {"time-short", NUM_DATA, "/", "time", 0, {0}, 1, {2}},
+  {"time-claims-5e7", CLAIM, "/", "time", 0, {0}, 1, {50000000}},
+  {"step-2d", NUM_DATA, "/", "step", 0, {0}, 2, {4, 4}},
+  {"energy-dataset", NUM_DATA, "/", "energy", 0, {0}, 1, {4}},
+  {"energy-total-missing", DEL_LINK, "/energy", "total"},
+  {"energy-total-strings", STR_DATA, "/energy", "total"},
+  {"energy-total-short", NUM_DATA, "/energy", "total", 0, {0}, 1, {2}},
+  {"rod1-energy-total-missing", DEL_LINK, "/rod1/energy", "total"},
+  {"rod1-dataset", NUM_DATA, "/", "rod1", 0, {0}, 1, {4}},
+  {"positions-missing", DEL_LINK, "/rod1", "positions"},
+  {"positions-strings", STR_DATA, "/rod1", "positions"},
+  {"positions-2d", NUM_DATA, "/rod1", "positions", 0, {0}, 2, {4, 20}},
+  {"positions-xy", NUM_DATA, "/rod1", "positions", 0, {0}, 3, {4, 20, 2}},
+  {"positions-7-nodes", NUM_DATA, "/rod1", "positions", 0, {0}, 3, {4, 7, 3}},
+  {"positions-2-records", NUM_DATA, "/rod1", "positions", 0, {0}, 3, {2, 20, 3}},
+  {"positions-no-records", NUM_DATA, "/rod1", "positions", 0, {0}, 3, {0, 20, 3}},
+  {"positions-claims-5e7", CLAIM, "/rod1", "positions", 0, {0}, 3, {50000000, 20, 3}},
+  {"velocities-missing", DEL_LINK, "/rod1", "velocities"},
+  {"velocities-xy", NUM_DATA, "/rod1", "velocities", 0, {0}, 3, {4, 20, 2}},
+  {"forces-xy", NUM_DATA, "/rod1", "forces", 0, {0}, 3, {4, 20, 2}},
+  {"torques-short", NUM_DATA, "/rod1", "torques", 0, {0}, 3, {2, 20, 3}},
+};
+
+static int copy_file(const char *from, const char *to, long len) {
+  FILE *in = fopen(from, "rb"), *out = fopen(to, "wb");
+  char buf[1 << 16];
+  size_t n;
+  long done = 0;
+  while (in && out && (len < 0 || done < len) &&
+         (n = fread(buf, 1, len < 0 || len - done > (long)sizeof buf ? sizeof buf
+                                                                     : (size_t)(len - done), in)) > 0) {
+    fwrite(buf, 1, n, out);
+    done += (long)n;
+  }
+  int rc = in && out ? 0 : -1;
+  if (in) fclose(in);
+  if (out && fclose(out) != 0) rc = -1;
+  return rc;
+}
+
+static void apply(hid_t f, const variant *v) {
+  hid_t o = H5Oopen(f, v->obj, H5P_DEFAULT);
+  if (v->op == DEL_ATTR || v->op == STR_ATTR || v->op == NUM_ATTR) H5Adelete(o, v->what);
+  if (v->op == DEL_LINK || v->op == NUM_DATA || v->op == STR_DATA || v->op == CLAIM)
+    H5Ldelete(o, v->what, H5P_DEFAULT);
+  hid_t type = -1, space = -1, d = -1;
+  if (v->op == STR_ATTR || v->op == STR_DATA) {
+    static const char *const text[] = {"x", "y", "z", "w"};
+    hsize_t n = 4;
+    type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, H5T_VARIABLE);
+    space = v->op == STR_ATTR ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, NULL);
+    if (v->op == STR_ATTR) {
+      hid_t a = H5Acreate2(o, v->what, type, space, H5P_DEFAULT, H5P_DEFAULT);
+      H5Awrite(a, type, text);
+      H5Aclose(a);
+    } else {
+      d = H5Dcreate2(o, v->what, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, text);
+    }
+  } else if (v->op == NUM_ATTR) {
+    hsize_t n = (hsize_t)v->nv;
+    space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, NULL);
+    hid_t a = H5Acreate2(o, v->what, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_DOUBLE, v->v);
+    H5Aclose(a);
+  } else if (v->op == NUM_DATA) {
+    hsize_t count = 1;
+    for (int i = 0; i < v->rank; i++) count *= v->dims[i];
+    double *x = malloc((count ? count : 1) * sizeof *x);
+    for (hsize_t i = 0; i < count; i++) x[i] = 0.5;
+    space = v->rank ? H5Screate_simple(v->rank, v->dims, NULL) : H5Screate(H5S_SCALAR);
+    d = H5Dcreate2(o, v->what, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (count) H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x);
+    free(x);
+  } else if (v->op == CLAIM) {
+    hsize_t chunk[3] = {64, 1, 1};
+    for (int i = 1; i < v->rank; i++) chunk[i] = v->dims[i];
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, v->rank, chunk);
+    hsize_t max[3] = {H5S_UNLIMITED, v->dims[1], v->dims[2]}; /* an index of no chunks */
+    space = H5Screate_simple(v->rank, v->dims, max);
+    d = H5Dcreate2(o, v->what, H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
+  }
+  if (d >= 0) H5Dclose(d);
+  if (space >= 0) H5Sclose(space);
+  if (type >= 0) H5Tclose(type);
+  H5Oclose(o);
+}
+
+/* The variants of run, and files that are not rodlab's, into dir. */
+static int craft(const char *run, const char *dir) {
+  char path[4096];
+  for (size_t i = 0; i < sizeof variants / sizeof *variants; i++) {
+    snprintf(path, sizeof path, "%s/%s.h5", dir, variants[i].name);
+    if (copy_file(run, path, -1) < 0) return 1;
+    hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    if (f < 0) return 1;
+    apply(f, &variants[i]);
+    if (H5Fclose(f) < 0) return 1;
+  }
+  FILE *in = fopen(run, "rb");
+  if (!in || fseek(in, 0, SEEK_END) != 0) return 1;
+  long len = ftell(in);
+  fclose(in);
+  snprintf(path, sizeof path, "%s/truncated.h5", dir);
+  if (copy_file(run, path, len / 2) < 0) return 1;
+  snprintf(path, sizeof path, "%s/superblock-only.h5", dir);
+  if (copy_file(run, path, 96) < 0) return 1;
+  snprintf(path, sizeof path, "%s/empty-hdf5.h5", dir);
+  hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0 || H5Fclose(f) < 0) return 1;
+  snprintf(path, sizeof path, "%s/foreign.h5", dir);
+  f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  claiming(f, "x", 10, 0, 10);
+  if (f < 0 || H5Fclose(f) < 0) return 1;
+  return 0;
+}
+
+/* }================================================================== */
+
+int main(int argc, char **argv) {
+  if (argc == 4 && strcmp(argv[1], "craft") == 0) {
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* an attribute to replace may be absent */
+    return craft(argv[2], argv[3]);
+  }
   rl_h5_quiet();
   test_other_files();
   test_sizes();

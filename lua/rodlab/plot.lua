@@ -13,6 +13,7 @@
 -- expands nothing inside single quotes, and titles are drawn noenhanced.
 local rodlab = require("rodlab")
 local analysis = require("rodlab.analysis")
+local outfile = require("rodlab.outfile")
 local plot = {}
 
 -- A gnuplot string literal of s: single-quoted (gnuplot does no backquote
@@ -86,7 +87,8 @@ local function open(file)
 end
 
 -- The rods of a file, from its groups /rod1, /rod2, ...: { k =, group =,
--- n =, attrs = } each, n from the attribute or the positions' size.
+-- n =, attrs = } each, n from the positions' shape (which must agree with
+-- the attribute, if there is one).
 local function rods_in(f)
   local names, kinds = f:list("/")
   local rods = {}
@@ -97,7 +99,13 @@ local function rods_in(f)
   table.sort(rods, function(a, b) return a.k < b.k end)
   for _, r in ipairs(rods) do
     r.attrs = f:attrs(r.group)
-    r.n = r.attrs.n or select(2, f:read(r.group .. "/positions"))[2]
+    local n = outfile.attr(f, r.attrs, r.group, "n", "integer")
+    r.n = outfile.shape(f, r.group .. "/positions", { false, false, 3 })[2]
+    if n and n ~= r.n then
+      error(string.format("attribute 'n' of '%s' in '%s' is %d, but dataset '%s/positions' has %d nodes", r.group,
+        f:path(), n, r.group, r.n), 0)
+    end
+    if r.n < 1 then error(string.format("dataset '%s/positions' in '%s' has no nodes", r.group, f:path()), 0) end
   end
   return rods
 end
@@ -165,7 +173,8 @@ local function problem(files, kind, opts)
   local chosen = {}
   for i, f in ipairs(files) do
     local rods = rods_in(f)
-    if #rods == 0 then return string.format("%s: %s has no rod groups (/rod1, ...)", fn, f:path()) end
+    if #rods == 0 then error(string.format("%s: %s has no rod groups (/rod1, ...)", fn, f:path()), 0) end
+    outfile.time(f)
     if opts.rod then
       local found
       for _, r in ipairs(rods) do if r.k == opts.rod then found = r end end
@@ -345,9 +354,9 @@ function plot.energy(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("energy", file, out, opts)
   local base = opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/"
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local series = {}
-  for i, n in ipairs(COMPONENTS) do series[i] = f:read(base .. n) end
+  for i, n in ipairs(COMPONENTS) do series[i] = outfile.need(f, base .. n, { #t }) end
   local cmd = { "set xlabel 'time t (s)'", "set ylabel " .. energy_label(f, "energy"),
                 "set title " .. title(f, rods) .. " noenhanced", "set key below", "set grid" }
   if not opts.linear then
@@ -376,10 +385,10 @@ function plot.nodes(file, out, opts)
   local f, owned <close>, rods = prepare("nodes", file, out, opts)
   local axis = opts.axis or "x"
   local c = ({ x = 1, y = 2, z = 3 })[axis]
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local blocks, parts = {}, {}
   for _, r in ipairs(rods) do
-    local P = f:read(r.group .. "/positions")
+    local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
     local columns = {}
     local nodes = opts.nodes or { 1, (r.n + 1) // 2, r.n }
     for i, k in ipairs(nodes) do
@@ -402,11 +411,11 @@ end
 function plot.waveform(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("waveform", file, out, opts)
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local blocks, parts = {}, {}
   local lo, hi = { math.huge, math.huge }, { -math.huge, -math.huge }
   for _, r in ipairs(rods) do
-    local P = f:read(r.group .. "/positions")
+    local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
     for _, rec in ipairs(records(t, opts.times)) do
       local lines = {}
       for k = 1, #P[rec] do
@@ -432,11 +441,11 @@ end
 function plot.curvature(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("curvature", file, out, opts)
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local recs = opts.times and records(t, opts.times) or { #t }
   local blocks, parts = {}, {}
   for _, r in ipairs(rods) do
-    local P = f:read(r.group .. "/positions")
+    local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
     for _, rec in ipairs(recs) do
       local s, k = analysis.curvature(P[rec])
       local lines = {}
@@ -459,7 +468,7 @@ end
 function plot.shape(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("shape", file, out, opts)
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local rec = opts.time and record_at(t, opts.time) or #t
   local vmax, lo, hi = 0, { math.huge, math.huge, math.huge }, { -math.huge, -math.huge, -math.huge }
   local function extend(p)
@@ -467,15 +476,16 @@ function plot.shape(file, out, opts)
   end
   local shapes, anchors = {}, {}
   for i, r in ipairs(rods) do
-    local pos = f:read(r.group .. "/positions")[rec]
-    local vel = f:read(r.group .. "/velocities")[rec]
+    local pos = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })[rec]
+    local vel = outfile.need(f, r.group .. "/velocities", { #t, r.n, 3 })[rec]
     shapes[i] = { rod = r, pos = pos, vel = vel }
     for k = 1, #pos do
       vmax = math.max(vmax, math.sqrt(vel[k][1] ^ 2 + vel[k][2] ^ 2 + vel[k][3] ^ 2))
       extend(pos[k])
     end
-    local a = r.attrs.tether_anchor
-    for j = 1, (r.attrs.ntethers or 0) do
+    local nt = outfile.attr(f, r.attrs, r.group, "ntethers", "integer") or 0
+    local a = nt > 0 and outfile.need_attr(f, r.attrs, r.group, "tether_anchor", "numbers", 3 * nt)
+    for j = 1, nt do
       local p = { a[3 * j - 2], a[3 * j - 1], a[3 * j] }
       anchors[#anchors + 1] = string.format("%.9g %.9g %.9g", p[1], p[2], p[3])
       extend(p)
@@ -533,8 +543,8 @@ function plot.compare(files, out, opts)
     if analysis.units(f) ~= analysis.units(handles[1]) then
       error(string.format("plot.compare: %s and %s are in different unit systems", handles[1]:path(), f:path()), 2)
     end
-    local t = f:read("/time")
-    local e = f:read((opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/") .. what)
+    local t = outfile.time(f)
+    local e = outfile.need(f, (opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/") .. what, { #t })
     blocks[i] = { name = "C" .. i, lines = series_lines(t, { e }) }
     local label = opts.labels and opts.labels[i] or tostring(f:path()):match("([^/]*)$")
     parts[i] = string.format("$C%d with lines lw 2 title %s noenhanced", i, plot.quote(label))
@@ -545,9 +555,6 @@ function plot.compare(files, out, opts)
     opts.linear and "" or LOG_Y, "plot " .. table.concat(parts, ", ") }, "\n"))
 end
 
--- A list attribute of one clamp or several, as a list.
-local function as_list(v) return type(v) == "table" and v or { v } end
-
 -- The fluid velocity in a plane through the rods at the record nearest
 -- opts.time (default the last): arrows of its in-plane part on a grid,
 -- coloured by its magnitude, with the rods' projections. The flow is that of
@@ -557,10 +564,9 @@ function plot.flow(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("flow", file, out, opts)
   local a = f:attrs("/")
-  if type(a.mu) ~= "number" or type(a.eps) ~= "number" then
-    error("plot.flow: " .. f:path() .. " has no mu and eps attributes", 2)
-  end
-  local t = f:read("/time")
+  outfile.need_attr(f, a, "/", "mu", "number")
+  outfile.need_attr(f, a, "/", "eps", "number")
+  local t = outfile.time(f)
   local rec = opts.time and record_at(t, opts.time) or #t
   local nodes, forces, torques, shapes, pos_of = {}, {}, {}, {}, {}
   for i, r in ipairs(rods) do
@@ -569,18 +575,26 @@ function plot.flow(file, out, opts)
       error(string.format("plot.flow: %s has no %s/forces: write the run with sim:run{ ..., record = { \"forces\" } }",
         f:path(), r.group), 2)
     end
-    local pos = f:read(r.group .. "/positions")[rec]
-    local g, m = f:read(r.group .. "/forces")[rec], f:read(r.group .. "/torques")[rec]
+    local shape = { #t, r.n, 3 }
+    local pos = outfile.need(f, r.group .. "/positions", shape)[rec]
+    local g, m = outfile.need(f, r.group .. "/forces", shape)[rec], outfile.need(f, r.group .. "/torques", shape)[rec]
     shapes[i], pos_of[r.k] = pos, pos
     for k = 1, #pos do nodes[#nodes + 1], forces[#forces + 1], torques[#torques + 1] = pos[k], g[k], m[k] end
   end
   local _, top = f:list("/")
   if top.reactions == "group" then
     local ra = f:attrs("/reactions")
-    local rf, rt = f:read("/reactions/force")[rec], f:read("/reactions/torque")[rec]
-    local rr, rn = as_list(ra.rod), as_list(ra.node)
+    local rr = outfile.need_attr(f, ra, "/reactions", "rod", "integers")
+    local rn = outfile.need_attr(f, ra, "/reactions", "node", "integers", #rr)
+    local rf = outfile.need(f, "/reactions/force", { #t, #rr, 3 })[rec]
+    local rt = outfile.need(f, "/reactions/torque", { #t, #rr, 3 })[rec]
     for q = 1, #rf do
-      nodes[#nodes + 1] = pos_of[rr[q]][rn[q]]
+      -- a clamp on a rod not drawn still acts on the fluid
+      local at = pos_of[rr[q]] or outfile.need(f, "/rod" .. rr[q] .. "/positions", { #t, false, 3 })[rec]
+      if not at[rn[q]] then
+        error(string.format("attribute 'node' of '/reactions' in '%s': rod %d has no node %d", f:path(), rr[q], rn[q]), 0)
+      end
+      nodes[#nodes + 1] = at[rn[q]]
       forces[#forces + 1], torques[#torques + 1] = rf[q], rt[q]
     end
   end
@@ -629,7 +643,8 @@ function plot.flow(file, out, opts)
       plot.quote(#rods > 1 and "rod " .. rods[i].k or "rod"))
   end
   local ax = { "x", "y", "z" }
-  local unit = f:attrs("/rod" .. rods[1].k .. "/velocities").units or "um/s"
+  local vel = "/rod" .. rods[1].k .. "/velocities"
+  local unit = outfile.attr(f, f:attrs(vel), vel, "units", "string") or "um/s"
   return gnuplot(out, blocks, table.concat({
     string.format("set xlabel '%s (µm)'", ax[i1]), string.format("set ylabel '%s (µm)'", ax[i2]),
     "set size ratio -1", "set key below",

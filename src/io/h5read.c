@@ -4,11 +4,13 @@
 ** file reaches no other file: external links, external storage, virtual
 ** datasets and filter plugins are refused.
 */
+#include <errno.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <hdf5.h>
 
@@ -23,8 +25,12 @@ struct rl_h5file {
 
 static char first_failure[256];
 
+/* The message of the innermost failure, up to a newline (the sec2
+   driver's read errors go on with the time, the descriptor and a buffer's
+   address). */
 static herr_t innermost(unsigned n, const H5E_error2_t *e, void *ud) {
-  if (n == 0 && e->desc) snprintf(first_failure, sizeof first_failure, "%s", e->desc);
+  if (n == 0 && e->desc)
+    snprintf(first_failure, sizeof first_failure, "%.*s", (int)strcspn(e->desc, "\n"), e->desc);
   return 0;
 }
 
@@ -248,6 +254,17 @@ rl_h5file *rl_h5file_open(const char *path, rl_err *err) {
   }
   memcpy(f->path, path, len + 1);
   f->elink[0] = '\0';
+  /* HDF5 would wait on a FIFO, and reports a directory by its read error */
+  struct stat st;
+  int found = stat(path, &st) == 0;
+  if (!found || !S_ISREG(st.st_mode)) {
+    if (!found && errno == ENOENT) rl_err_set(err, RL_EIO, "no file '%s'", path);
+    else if (!found) rl_err_set(err, RL_EIO, "cannot open '%s': %s", path, strerror(errno));
+    else if (S_ISDIR(st.st_mode)) rl_err_set(err, RL_EIO, "'%s' is a directory, not an HDF5 file", path);
+    else rl_err_set(err, RL_EIO, "'%s' is not a regular file", path);
+    free(f);
+    return NULL;
+  }
   htri_t is = H5Fis_hdf5(path);
   if (is <= 0) {
     if (is == 0) rl_err_set(err, RL_EIO, "'%s' is not an HDF5 file", path);

@@ -175,6 +175,25 @@ static int f_read(lua_State *L) {
   return 2;
 }
 
+/* file:shape(name) -> { dims } of a numeric dataset, without reading it */
+static int f_shape(lua_State *L) {
+  const char *fn = "rodlab.h5file:shape";
+  rl_h5file *f = check_open(L, fn);
+  const char *name = check_name(L, 2, fn, NULL);
+  rl_err err;
+  int rank;
+  size_t dims[RL_H5_MAXRANK];
+  if (rl_h5file_dims(f, name, &rank, dims, &err) < 0) return luaL_error(L, "%s: %s", fn, err.msg);
+  lua_createtable(L, rank, 0);
+  for (int i = 0; i < rank; i++) {
+    if (dims[i] > LUA_MAXINTEGER)
+      return luaL_error(L, "%s: dataset '%s' in '%s' is too large", fn, name, rl_h5file_path(f));
+    lua_pushinteger(L, (lua_Integer)dims[i]);
+    lua_rawseti(L, -2, i + 1);
+  }
+  return 1;
+}
+
 /* One attribute's value: a number, an array of numbers or a string. */
 static void push_attr(lua_State *L, const char *fn, rl_h5file *f, const char *obj,
                       const char *name) {
@@ -259,6 +278,7 @@ static int f_tostring(lua_State *L) {
 static const luaL_Reg h5_methods[] = {
   {"list", f_list},
   {"read", f_read},
+  {"shape", f_shape},
   {"attrs", f_attrs},
   {"records", f_records},
   {"path", f_path},

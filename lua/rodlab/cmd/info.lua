@@ -8,6 +8,7 @@
 -- A file that cannot be opened: exit 1; a bad command line: exit 2.
 local rodlab = require("rodlab")
 local analysis = require("rodlab.analysis")
+local outfile = require("rodlab.outfile")
 
 local usage = "usage: rodlab info FILE.h5 [FILE.h5 ...]"
 local COMPONENTS = { "total", "bend", "twist", "shear", "stretch", "tether" }
@@ -31,57 +32,66 @@ local function nums(v, sep)
   return table.concat(out, sep or ", ")
 end
 
--- The lines describing one file; raises if it cannot be opened.
+-- A parameter's value: a string, a number or a list of them.
+local function param(v)
+  if type(v) ~= "table" then return tostring(v) end
+  local out = {}
+  for i, x in ipairs(v) do out[i] = tostring(x) end
+  return table.concat(out, ",")
+end
+
+-- The lines describing one file; raises if it cannot be opened, or if
+-- something it has is not what the layout says (outfile.lua).
 local function summary(path)
   local f <close> = rodlab.open(path)
   local L, missing = {}, {}
   local function line(label, text) L[#L + 1] = (string.format("%-11s %s", label, text):gsub(" +$", "")) end
   local function more(text) L[#L + 1] = (string.rep(" ", 12) .. text):gsub(" +$", "") end
-  -- the members of a group, or nil if it is not one
-  local function members(group)
-    local ok, names, kinds = pcall(f.list, f, group)
-    if not ok then return nil end
-    local set = {}
-    for _, name in ipairs(names) do set[name] = kinds[name] end
-    return set
+  local _, root = f:list("/")
+  -- a group the layout has, noted as missing if absent
+  local function group(name)
+    if root[name] == nil then missing[#missing + 1] = "/" .. name return false end
+    if root[name] ~= "group" then
+      error(string.format("'/%s' in '%s' is a %s, not a group", name, path, root[name]), 0)
+    end
+    return true
   end
-  local root = members("/")
   local attrs = f:attrs("/")
   -- an attribute of the root, noted as missing if absent
-  local function attr(name)
-    if attrs[name] == nil then missing[#missing + 1] = name end
-    return attrs[name]
+  local function attr(name, kind, count)
+    local v = outfile.attr(f, attrs, "/", name, kind, count)
+    if v == nil then missing[#missing + 1] = name end
+    return v
   end
-  local function dataset(name)
-    local ok, v = pcall(f.read, f, name)
-    if ok then return v end
-    missing[#missing + 1] = name
+  local function dataset(name, shape)
+    local v = outfile.dataset(f, name, shape)
+    if v == nil then missing[#missing + 1] = name end
+    return v
   end
 
   line("file", printable(path))
-  local version, rev, created = attr("rodlab_version"), attr("git_rev"), attr("created")
+  local version, rev, created = attr("rodlab_version", "string"), attr("git_rev", "string"), attr("created", "string")
   if version or rev then
     line("written by", string.format("rodlab %s (git %s)%s", printable(version or "?"), printable(rev or "?"),
       created and ", " .. printable(created) or ""))
   end
-  local script = attr("scenario_path")
+  local script = attr("scenario_path", "string")
   if script then line("scenario", script == "" and "(none: run in-process or from -e)" or printable(script)) end
-  local cmd = attr("command_line")
+  local cmd = attr("command_line", "string")
   if cmd then line("command", printable(cmd)) end
-  if root.params == "group" then
+  if group("params") then
     local params, names = f:attrs("/params"), {}
     for k in pairs(params) do names[#names + 1] = k end
     table.sort(names)
-    for i, k in ipairs(names) do names[i] = printable(k .. "=" .. tostring(params[k])) end
+    for i, k in ipairs(names) do names[i] = printable(k .. "=" .. param(params[k])) end
     line("parameters", #names > 0 and table.concat(names, " ") or "(none given)")
-  else
-    missing[#missing + 1] = "/params"
   end
 
   -- the unit labels of the file's system ("?" for a system this rodlab does not know)
+  outfile.attr(f, attrs, "/", "units", "string")
   local system = analysis.units(f)
   local U = setmetatable({}, { __index = function(_, q) return system and system.label[q] or "?" end })
-  local mu, eps, dt = attr("mu"), attr("eps"), attr("dt")
+  local mu, eps, dt = attr("mu", "number"), attr("eps", "number"), attr("dt", "number")
   local rods = {}
   for name, kind in pairs(root) do
     local k = math.tointeger(tonumber(name:match("^rod(%d+)$")))
@@ -93,47 +103,63 @@ local function summary(path)
       U.viscosity, eps and num(eps) or "?", dt and num(dt) or "?", #rods))
   end
   for _, k in ipairs(rods) do
-    local a = f:attrs("/rod" .. k)
-    line("rod " .. k, string.format("n = %s, ds = %s um; a = %s %s, b = %s %s", a.n or "?",
-      a.ds and num(a.ds) or "?", a.a1 and nums({ a.a1, a.a2, a.a3 }, " ") or "?", U.bending_modulus,
-      a.b1 and nums({ a.b1, a.b2, a.b3 }, " ") or "?", U.force))
-    local kind = a.omega_kind
+    local g = "/rod" .. k
+    local raw = f:attrs(g)
+    -- an attribute of the rod; a missing one is noted when `needed`
+    local function a(name, kind, count, needed)
+      local v = outfile.attr(f, raw, g, name, kind, count)
+      if v == nil and needed then missing[#missing + 1] = g .. " " .. name end
+      return v
+    end
+    local function vec(names, unit)
+      local v = {}
+      for i, name in ipairs(names) do v[i] = a(name, "number") end
+      return #v == #names and nums(v, " ") .. " " .. unit or "? " .. unit
+    end
+    local n, ds = a("n", "integer"), a("ds", "number")
+    line("rod " .. k, string.format("n = %s, ds = %s um; a = %s, b = %s", n or "?", ds and num(ds) or "?",
+      vec({ "a1", "a2", "a3" }, U.bending_modulus), vec({ "b1", "b2", "b3" }, U.force)))
+    local kind = a("omega_kind", "string", nil, true)
     if kind == "const" then
-      more("Omega const (" .. nums(a.omega) .. ") 1/um")
+      local omega = a("omega", "numbers", 3, true)
+      more("Omega const (" .. (omega and nums(omega) or "?") .. ") 1/um")
     elseif kind == "helical-wave" then
+      local function w(name) local v = a(name, "number", nil, true) return v and num(v) or "?" end
       more(string.format("Omega helical wave: kappa1 = %s, kappa2 = %s, tau = %s 1/um, sigma = %s um/s",
-        num(a.kappa1), num(a.kappa2), num(a.tau), num(a.sigma)))
+        w("kappa1"), w("kappa2"), w("tau"), w("sigma")))
     elseif kind then
       more("Omega " .. printable(kind))
-    else
-      missing[#missing + 1] = "/rod" .. k .. " omega_kind"
     end
-    local nodes, stiff, anchor = list(a.tether_node), list(a.tether_stiffness), list(a.tether_anchor)
+    local nodes = a("tether_node", "integers") or {}
+    local stiff = #nodes > 0 and a("tether_stiffness", "numbers", #nodes, true) or {}
+    local anchor = #nodes > 0 and a("tether_anchor", "numbers", 3 * #nodes, true) or {}
     for j, node in ipairs(nodes) do
-      more(string.format("tether at node %d, S = %s %s, anchor (%s) um", node, num(stiff[j]), U.stiffness,
-        nums { anchor[3 * j - 2], anchor[3 * j - 1], anchor[3 * j] }))
+      more(string.format("tether at node %d, S = %s %s, anchor (%s) um", node, stiff[j] and num(stiff[j]) or "?",
+        U.stiffness, anchor[3 * j] and nums { anchor[3 * j - 2], anchor[3 * j - 1], anchor[3 * j] } or "?"))
     end
-    if a.ntethers == 0 then more("no tether") end
+    if a("ntethers", "integer") == 0 then more("no tether") end
   end
 
-  local t, steps = dataset("/time"), dataset("/step")
+  local t = dataset("/time", { false })
+  local steps = dataset("/step", { t and #t or false })
   if t then
     local span = #t > 0 and string.format(", t = %s .. %s s", num(t[1]), num(t[#t])) or ""
-    local range = steps and #steps > 0 and string.format(", steps %d .. %d", steps[1], steps[#steps]) or ""
+    local function step(x) return math.tointeger(x) and string.format("%d", x) or num(x) end
+    local range = steps and #steps > 0 and string.format(", steps %s .. %s", step(steps[1]), step(steps[#steps])) or ""
     line("records", string.format("%d%s%s", #t, span, range))
-    local recorded = attr("records")
+    local recorded = attr("records", "integer")
     if recorded and recorded ~= #t then more(string.format("(the file says %d)", recorded)) end
   end
-  local why, final = attr("stop_reason"), attr("final_step")
+  local why, final = attr("stop_reason", "string"), attr("final_step", "integer")
   if why then
     line("stopped", printable(why) .. (final and string.format(" (final step %d)", final) or ""))
     if why == "running" then more("(the run is going on, or was killed)") end
   end
 
-  if root.energy == "group" and t and #t > 0 then
+  if group("energy") and t and #t > 0 then
     local first, last = {}, {}
     for _, c in ipairs(COMPONENTS) do
-      local v = dataset("/energy/" .. c)
+      local v = dataset("/energy/" .. c, { #t })
       first[#first + 1] = string.format("%-11s", v and string.format("%.4g", v[1]) or "-")
       last[#last + 1] = string.format("%-11s", v and string.format("%.4g", v[#v]) or "-")
     end
@@ -141,8 +167,6 @@ local function summary(path)
     more(string.format("%-6s" .. string.rep("%-11s", #COMPONENTS), "", table.unpack(COMPONENTS)))
     more("first " .. table.concat(first))
     more("last  " .. table.concat(last))
-  elseif root.energy ~= "group" then
-    missing[#missing + 1] = "/energy"
   end
   if not root.time and #rods == 0 then
     line("note", "not a rodlab output file (no /time, no /rod1)")

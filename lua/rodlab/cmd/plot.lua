@@ -108,7 +108,10 @@ for k, path in ipairs(positional) do
   if not ok then runtime_error(f) end
   files[k] = f
 end
-local ok, msg = plot.check(files, what, opts)
+-- a file whose contents are not what the layout says raises (exit 1); an
+-- option that does not fit the file is a usage error (exit 2)
+local read, ok, msg = pcall(plot.check, files, what, opts)
+if not read then runtime_error(ok) end
 if not ok then usage_error(msg) end
 local drawn, err = pcall(fn, what == "compare" and files or files[1], out, opts)
 for _, f in ipairs(files) do f:close() end
