@@ -25,12 +25,8 @@ struct rl_h5file {
 
 static char first_failure[256];
 
-/* The message of the innermost failure, up to a newline (the sec2
-   driver's read errors go on with the time, the descriptor and a buffer's
-   address). */
 static herr_t innermost(unsigned n, const H5E_error2_t *e, void *ud) {
-  if (n == 0 && e->desc)
-    snprintf(first_failure, sizeof first_failure, "%.*s", (int)strcspn(e->desc, "\n"), e->desc);
+  if (n == 0 && e->desc) snprintf(first_failure, sizeof first_failure, "%s", e->desc);
   return 0;
 }
 
