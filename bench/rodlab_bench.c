@@ -10,9 +10,7 @@
 #include <string.h>
 #include <time.h>
 
-#if defined(__AVX512F__)
 #include <immintrin.h>
-#endif
 
 #include "kernel/stokes.h"
 #include "kernel/stokes_fast.h"
@@ -210,10 +208,11 @@ static double time_relax(int threads, long *steps) {
 /*
 ** Peak: 8 independent chains of AVX-512 FMAs on one core (flops/s), and one
 ** dependent chain, whose rate times the FMA latency (4 cycles on Zen 4/5)
-** gives the clock. Timed in thread CPU time.
+** gives the clock. Timed in thread CPU time. Compiled for AVX-512 whatever
+** the build's target, run only on a CPU that has it (NAN otherwise).
 */
-static void measure_peak(double *flops_per_s, double *clock_hz) {
-#if defined(__AVX512F__)
+__attribute__((target("avx512f"))) static void peak_avx512(double *flops_per_s,
+                                                          double *clock_hz) {
   const long iters = 20000000;
   __m512d a[8], b = _mm512_set1_pd(0.999999), c = _mm512_set1_pd(1e-7);
   double t[5];
@@ -236,10 +235,12 @@ static void measure_peak(double *flops_per_s, double *clock_hz) {
     (void)sink;
   }
   *clock_hz = 4.0 * (double)iters / median(t, 5);
-#else
-  *flops_per_s = NAN;
-  *clock_hz = NAN;
-#endif
+}
+
+static void measure_peak(double *flops_per_s, double *clock_hz) {
+  *flops_per_s = *clock_hz = NAN;
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) peak_avx512(flops_per_s, clock_hz);
 }
 
 int main(int argc, char **argv) {
