@@ -462,6 +462,113 @@ static void test_stable_runs_not_stopped(void) {
   rl_rod_free(rod);
 }
 
+/* A load, a motor and an Omega that always fail. */
+static int failing_load(void *ctx, size_t n, const double *x, double t, double *out,
+                        rl_err *err) {
+  return rl_err_set(err, RL_ECALLBACK, "no load");
+}
+static int failing_motor(void *ctx, double t, double *value, rl_err *err) {
+  return rl_err_set(err, RL_ECALLBACK, "no rate");
+}
+static int always_failing_omega(void *ctx, size_t n, const double *s, double t, double *om,
+                                rl_err *err) {
+  return rl_err_set(err, RL_ECALLBACK, "no Omega");
+}
+static int stop_always_fails(void *ctx, rl_sim *sim, int *stop, rl_err *err) {
+  *stop = 0;
+  return rl_err_set(err, RL_ECALLBACK, "no stop");
+}
+
+/* Every entry point that evaluates the sim, with err = NULL: the failure's
+   code, never RL_OK (err.h: a NULL rl_err never turns a failure into success). */
+static void null_err_entry_points(rl_sim *sim, int forces_fail, const char *what) {
+  const long steps = rl_sim_steps(sim);
+  rl_energy e;
+  rl_sim_parts parts;
+  rl_sim_work w;
+  const rl_reaction *re;
+  size_t nre;
+  double v, pt[3] = {1, 1, 1}, u[3];
+  CHECK(rl_sim_step(sim, 1, NULL) == RL_ECALLBACK, "%s: step", what);
+  CHECK(rl_sim_steps(sim) == steps, "%s: no step taken", what);
+  CHECK(rl_sim_energy(sim, &e, NULL, NULL) == (forces_fail ? RL_ECALLBACK : RL_OK),
+        "%s: energy", what);
+  CHECK((rl_sim_forces(sim, NULL) == NULL) == forces_fail, "%s: forces", what);
+  CHECK((rl_sim_torques(sim, NULL) == NULL) == forces_fail, "%s: torques", what);
+  CHECK(rl_sim_velocities(sim, NULL) == NULL, "%s: velocities", what);
+  CHECK(rl_sim_angular_velocities(sim, NULL) == NULL, "%s: angular velocities", what);
+  CHECK(rl_sim_velocity_parts(sim, &parts, NULL) == RL_ECALLBACK, "%s: parts", what);
+  CHECK(rl_sim_power(sim, &v, NULL, NULL, NULL) == RL_ECALLBACK, "%s: power", what);
+  CHECK(rl_sim_flow_at(sim, 1, pt, u, NULL, NULL) == RL_ECALLBACK, "%s: flow_at", what);
+  CHECK(rl_sim_reactions(sim, &re, &nre, NULL) == RL_ECALLBACK, "%s: reactions", what);
+  CHECK(rl_sim_work_get(sim, &w, NULL) == RL_ECALLBACK, "%s: work", what);
+  CHECK(rl_sim_mobility_condition(sim, &v, NULL, NULL, NULL) == RL_ECALLBACK, "%s: condition",
+        what);
+  rl_run_opts o;
+  rl_run_result r;
+  rl_run_opts_init(&o);
+  o.steps = 3;
+  CHECK(rl_run(sim, &o, &r, NULL) == RL_ECALLBACK, "%s: run", what);
+}
+
+static void test_null_err(void) {
+  rl_sim_params pe = {8.9e-8, 0.5, 1e-7}, pb = {8.9e-8, 0.5, 0, RL_BDF};
+  for (int bdf = 0; bdf <= 1; bdf++) {
+    const rl_sim_params *p = bdf ? &pb : &pe;
+    rl_rod *rod = rl_rod_new_straight(6, 0.1, 0, NULL);
+    rl_loads *loads = rl_loads_new(rod, NULL);
+    rl_sim *sim = rl_sim_new(p, &rod, 1, NULL);
+    rl_sim_set_loads(sim, loads, NULL);
+    rl_load ld = {RL_LOAD_FORCE, 2, {0, 0, 0}, failing_load, NULL};
+    rl_loads_add(loads, &ld, NULL);
+    null_err_entry_points(sim, 1, bdf ? "bdf, a failing load" : "euler, a failing load");
+    rl_sim_free(sim);
+    rl_loads_free(loads);
+
+    loads = rl_loads_new(rod, NULL);
+    sim = rl_sim_new(p, &rod, 1, NULL);
+    rl_sim_set_loads(sim, loads, NULL);
+    rl_clamp c;
+    rl_clamp_init(&c, rod, 0);
+    c.motor = RL_MOTOR_RATE;
+    c.axis[2] = 1;
+    c.fn = failing_motor;
+    rl_loads_clamp(loads, &c, NULL);
+    null_err_entry_points(sim, 0, bdf ? "bdf, a failing motor" : "euler, a failing motor");
+    rl_sim_free(sim);
+    rl_loads_free(loads);
+
+    sim = rl_sim_new(p, &rod, 1, NULL);
+    rl_rod_set_omega_fn(rod, always_failing_omega, NULL);
+    null_err_entry_points(sim, 1, bdf ? "bdf, a failing Omega" : "euler, a failing Omega");
+    double g[18], m[18], eseg[5], om[3];
+    rl_energy eu;
+    CHECK(rl_rod_forces(rod, 0, g, m, &eu, NULL) == RL_ECALLBACK, "rl_rod_forces");
+    CHECK(rl_rod_forces_torque(rod, 0, RL_TORQUE_THESIS, g, m, &eu, NULL) == RL_ECALLBACK,
+          "rl_rod_forces_torque");
+    CHECK(rl_rod_segment_energy(rod, 0, eseg, NULL) == RL_ECALLBACK, "rl_rod_segment_energy");
+    CHECK(rl_rod_omega(rod, 0.1, 0, om, NULL) == RL_ECALLBACK, "rl_rod_omega");
+    rl_sim_free(sim);
+
+    /* a failing stop function, the sim itself fine */
+    rl_rod_set_omega_const(rod, (double[3]){0, 0, 0}, NULL);
+    sim = rl_sim_new(p, &rod, 1, NULL);
+    rl_run_opts o;
+    rl_run_result r;
+    rl_run_opts_init(&o);
+    o.steps = 3;
+    o.stop = stop_always_fails;
+    CHECK(rl_run(sim, &o, &r, NULL) == RL_ECALLBACK, "%s: a failing stop function",
+          bdf ? "bdf" : "euler");
+    CHECK(rl_sim_show(sim, -1, NULL) == RL_EINVAL, "show outside");
+    CHECK(rl_sim_set_clock(sim, -1, 0, NULL) == RL_EINVAL, "set_clock");
+    rl_contact bad = {-1, 0};
+    CHECK(rl_sim_set_contact(sim, &bad, NULL) == RL_EINVAL, "set_contact");
+    rl_sim_free(sim);
+    rl_rod_free(rod);
+  }
+}
+
 int main(void) {
   test_two_nodes_by_hand();
   test_rodrigues();
@@ -477,5 +584,6 @@ int main(void) {
   test_diagnosis_figure();
   test_infinite_positions();
   test_stable_runs_not_stopped();
+  test_null_err();
   return check_report("test_sim");
 }

@@ -1517,7 +1517,8 @@ int rl_h5_append(rl_h5 *h, rl_sim *sim, rl_err *err) {
   const double *u = NULL;
   int rc = rl_sim_energy(sim, &total, h->per_rod, err);
   if (rc == RL_OK && !(u = rl_sim_velocities(sim, err))) rc = err ? err->code : RL_ECALLBACK;
-  if (rc) return rl_err_wrap(err, "cannot write record %ld of '%s'", h->records + 1, h->path), -1;
+  if (rc)
+    return rl_err_wrap(err, rc, "cannot write record %ld of '%s'", h->records + 1, h->path), -1;
   const hsize_t rec = (hsize_t)h->records;
   const double t = rl_sim_time(sim);
   for (size_t i = 0; i < h->nrods; i++) {
@@ -1534,12 +1535,13 @@ int rl_h5_append(rl_h5 *h, rl_sim *sim, rl_err *err) {
     h->times_cap = cap;
   }
   for (size_t i = 0; i < h->nrods; i++) /* Omega may fail: before anything is written */
-    if (rl_rod_segment_energy(rl_sim_rod(sim, i), t, h->rods[i].eseg, err) != RL_OK)
-      return rl_err_wrap(err, "cannot write record %ld of '%s': Omega(s,t) of rod %zu failed",
-                         h->records + 1, h->path, i + 1), -1;
+    if ((rc = rl_rod_segment_energy(rl_sim_rod(sim, i), t, h->rods[i].eseg, err)) != RL_OK)
+      return rl_err_wrap(err, rc, "cannot write record %ld of '%s': Omega(s,t) of rod %zu "
+                         "failed", h->records + 1, h->path, i + 1), -1;
   outside_rec out;
-  if (gather_outside(h, sim, &out, err))
-    return rl_err_wrap(err, "cannot write record %ld of '%s'", h->records + 1, h->path), -1;
+  if (gather_outside(h, sim, &out, err)) /* -1: the code is in err */
+    return rl_err_wrap(err, err ? err->code : RL_EIO, "cannot write record %ld of '%s'",
+                       h->records + 1, h->path), -1;
   /* phase 1: everything but /time, flushed */
   for (size_t i = 0; i < h->nrods; i++) {
     rl_rod *rod = rl_sim_rod(sim, i);

@@ -128,7 +128,7 @@ int rl_clamps_solve(size_t K, const rl_clamp_ref *refs, size_t nodes, const doub
     double value;
     const rl_clamp *c = refs[q].clamp;
     if ((rc = rl_clamp_motor_value(c, t, &value, err))) {
-      rl_err_wrap(err, "the motor of node %zu of rod %zu", c->node + 1, refs[q].rod + 1);
+      rl_err_wrap(err, rc, "the motor of node %zu of rod %zu", c->node + 1, refs[q].rod + 1);
       goto done;
     }
     nc[q] = clamp_basis(c, value, E + 36 * q, l + 6 * q, V + 6 * q);

@@ -118,7 +118,7 @@ static int check_stop(rl_sim *sim, const rl_run_opts *o, const char **why, int *
   }
   if (o->stop) {
     int rc = o->stop(o->stop_ctx, sim, stop, err);
-    if (rc) return rl_err_wrap(err, "the stop function failed at step %ld (t = %.9g s)",
+    if (rc) return rl_err_wrap(err, rc, "the stop function failed at step %ld (t = %.9g s)",
                                rl_sim_steps(sim), rl_sim_time(sim));
     if (*stop) *why = "stop";
   }

@@ -45,7 +45,7 @@ static int check_params(rl_sim_params *p, rl_err *err) {
   rl_param_fill_zeros(&rl_sim_param_set, p, (int)p->method);
   int rc = rl_param_check(&rl_sim_param_set, p, (int)p->method, err);
   if (rc == RL_OK && (rc = rl_param_check(&rl_contact_param_set, &p->contact, 0, err)))
-    rl_err_wrap(err, "contact");
+    rl_err_wrap(err, rc, "contact");
   return rc;
 }
 
@@ -252,8 +252,9 @@ static int add_outside_loads(rl_sim *sim, double t, rl_err *err) {
   for (size_t i = 0; rc == RL_OK && i < sim->nrods; i++) {
     if (!sim->loads[i]) continue;
     size_t o = sim->offset[i];
-    if (rl_loads_apply(sim->loads[i], t, sim->g + 3 * o, sim->m + 3 * o, sim->ext + 6 * o, err))
-      return rl_err_wrap(err, "a load on rod %zu failed at step %ld (t = %.9g s)", i + 1,
+    if ((rc = rl_loads_apply(sim->loads[i], t, sim->g + 3 * o, sim->m + 3 * o, sim->ext + 6 * o,
+                             err)))
+      return rl_err_wrap(err, rc, "a load on rod %zu failed at step %ld (t = %.9g s)", i + 1,
                          sim->steps, t);
     sim->loads_version[i] = rl_loads_version(sim->loads[i]);
   }
@@ -291,9 +292,9 @@ static int compute_forces(rl_sim *sim, double t, rl_err *err) {
   sim->forces_valid = sim->flow_valid = sim->parts_valid = 0;
   for (size_t i = 0; i < sim->nrods; i++) {
     size_t o = 3 * sim->offset[i];
-    if (rl_rod_forces_torque(sim->rods[i], t, sim->p.torque, sim->g + o, sim->m + o,
-                             &sim->energy[i], err))
-      return rl_err_wrap(err, "Omega(s,t) of rod %zu failed at step %ld (t = %.9g s)", i + 1,
+    int rc = rl_rod_forces_torque(sim->rods[i], t, sim->p.torque, sim->g + o, sim->m + o,
+                                  &sim->energy[i], err);
+    if (rc) return rl_err_wrap(err, rc, "Omega(s,t) of rod %zu failed at step %ld (t = %.9g s)", i + 1,
                          sim->steps, t);
     sim->version[i] = rl_rod_version(sim->rods[i]);
   }
@@ -328,7 +329,7 @@ static int compute_flow(rl_sim *sim, double t, rl_err *err) {
   if (sim->nclamps &&
       (rc = rl_clamps_solve(sim->nclamps, sim->clamps, sim->nodes, sim->x, sim->p.eps, sim->p.mu,
                             t, sim->u, sim->w, sim->reactions, err)))
-    return rl_err_wrap(err, "the clamps failed at step %ld (t = %.9g s)", sim->steps, t);
+    return rl_err_wrap(err, rc, "the clamps failed at step %ld (t = %.9g s)", sim->steps, t);
   compute_powers(sim);
   sim->stats.flow_evaluations++;
   sim->flow_valid = 1;
@@ -801,7 +802,7 @@ int rl_sim_set_loads(rl_sim *sim, rl_loads *loads, rl_err *err) {
 
 int rl_sim_set_contact(rl_sim *sim, const rl_contact *c, rl_err *err) {
   int rc = rl_param_check(&rl_contact_param_set, c, 0, err);
-  if (rc) return rl_err_wrap(err, "contact"), rc;
+  if (rc) return rl_err_wrap(err, rc, "contact");
   sim->p.contact = *c;
   sim->forces_valid = sim->flow_valid = 0;
   return RL_OK;

@@ -14,8 +14,8 @@ int rl_err_set(rl_err *e, int code, const char *fmt, ...) {
   return code;
 }
 
-int rl_err_wrap(rl_err *e, const char *fmt, ...) {
-  if (!e) return RL_OK;
+int rl_err_wrap(rl_err *e, int code, const char *fmt, ...) {
+  if (!e) return code;
   char old[sizeof e->msg];
   memcpy(old, e->msg, sizeof old);
   va_list ap;
@@ -27,7 +27,8 @@ int rl_err_wrap(rl_err *e, const char *fmt, ...) {
   for (const char *p = ": "; *p && len + 1 < sizeof e->msg; p++) e->msg[len++] = *p;
   for (const char *p = old; *p && len + 1 < sizeof e->msg; p++) e->msg[len++] = *p;
   e->msg[len] = '\0';
-  return e->code;
+  e->code = code;
+  return code;
 }
 
 void rl_err_clear(rl_err *e) {

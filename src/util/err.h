@@ -31,8 +31,9 @@ typedef struct rl_err {
 
 /* Sets e (if not NULL) to code and the formatted message; returns code. */
 int rl_err_set(rl_err *e, int code, const char *fmt, ...) RL_PRINTF(3, 4);
-/* Puts "<formatted>: " before e's message; returns e's code (RL_OK if NULL). */
-int rl_err_wrap(rl_err *e, const char *fmt, ...) RL_PRINTF(2, 3);
+/* Puts "<formatted>: " before e's message (if e is not NULL) and returns
+   code, the failure being wrapped: a NULL e never turns it into RL_OK. */
+int rl_err_wrap(rl_err *e, int code, const char *fmt, ...) RL_PRINTF(3, 4);
 void rl_err_clear(rl_err *e);
 
 #endif
