@@ -8,6 +8,7 @@
 ** tethers' own stiffness (M37), the one stiffness GMRES alone converges
 ** badly on. docs/PERFORMANCE.md has the measurements behind that choice, and
 ** the two alternatives kept for them (RL_LINSOL_LOCAL, RL_LINSOL_DENSE).
+** step/integrator.h is its interface.
 */
 #include <math.h>
 #include <stdarg.h>
@@ -22,11 +23,23 @@
 #include <sunlinsol/sunlinsol_spgmr.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include "step/integrator.h"
 #include "step/sim_impl.h"
 #include "util/vec3.h"
 
-struct rl_bdf {
+/* Its parameters (rl_sim_params' bdf keys, defaults filled in by the table):
+   the local error of a step is kept below rtol x scale + atol (M36); the
+   largest step (0: none), the first step (0: CVODE's estimate), the highest
+   order, the linear solver of the Newton iterations. */
+typedef struct rl_bdf_params {
+  double rtol, atol, dt_max, dt_init;
+  int max_order;
+  rl_linsol linsol;
+} rl_bdf_params;
+
+typedef struct rl_bdf {
   rl_sim *sim;
+  rl_bdf_params p;
   SUNContext ctx;
   void *cv;
   N_Vector y;    /* the solver's state at t_n, the end of its last step */
@@ -46,7 +59,7 @@ struct rl_bdf {
   long jac, lin, rej, loc;
   long setups;   /* of the tether preconditioner, this solver run */
   double *stiff; /* per node: its tethers' stiffness x the blob mobility */
-};
+} rl_bdf;
 
 /*
 ** The reductions CVODE and GMRES spend their time in (dot products, error
@@ -96,8 +109,8 @@ static int weights(N_Vector yv, N_Vector wv, void *ud) {
   const rl_sim *sim = b->sim;
   double *w = N_VGetArrayPointer(wv);
   for (size_t i = 0; i < sim->nrods; i++) {
-    double wx = 1 / (sim->p.rtol * rl_rod_ds(sim->rods[i]) + sim->p.atol);
-    double wq = 1 / (sim->p.rtol + sim->p.atol);
+    double wx = 1 / (b->p.rtol * rl_rod_ds(sim->rods[i]) + b->p.atol);
+    double wq = 1 / (b->p.rtol + b->p.atol);
     double *wi = w + 7 * sim->offset[i];
     for (size_t k = 0; k < 7 * rl_rod_n(sim->rods[i]); k++) wi[k] = k % 7 < 3 ? wx : wq;
   }
@@ -237,13 +250,17 @@ static int cv_failed(rl_bdf *b, int flag, const char *what, rl_err *err) {
                     b->msg[0] ? ": " : "", b->msg);
 }
 
-rl_bdf *rl_bdf_new(rl_sim *sim, rl_err *err) {
+static void bdf_destroy(void *self);
+
+static void *bdf_create(rl_sim *sim, rl_err *err) {
   rl_bdf *b = calloc(1, sizeof *b);
   if (!b) {
     rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator");
     return NULL;
   }
   b->sim = sim;
+  const rl_sim_params *sp = &sim->p;
+  b->p = (rl_bdf_params){sp->rtol, sp->atol, sp->dt_max, sp->dt_init, sp->max_order, sp->linsol};
   b->restart = 1;
   const sunindextype n = (sunindextype)(7 * sim->nodes);
   int flag;
@@ -251,7 +268,7 @@ rl_bdf *rl_bdf_new(rl_sim *sim, rl_err *err) {
       (flag = SUNContext_Create(NULL, &b->ctx)) || !(b->cv = CVodeCreate(CV_BDF, b->ctx)) ||
       !(b->y = N_VNew_Serial(n, b->ctx))) {
     rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator of %zu nodes", sim->nodes);
-    rl_bdf_free(b);
+    bdf_destroy(b);
     return NULL;
   }
   CVodeSetErrHandlerFn(b->cv, cv_error, b);
@@ -260,11 +277,11 @@ rl_bdf *rl_bdf_new(rl_sim *sim, rl_err *err) {
   b->y->ops->nvwrmsnorm = nv_wrmsnorm;
   if (!(b->yout = N_VClone(b->y))) {
     rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator of %zu nodes", sim->nodes);
-    rl_bdf_free(b);
+    bdf_destroy(b);
     return NULL;
   }
   store(sim, N_VGetArrayPointer(b->y));
-  const rl_sim_params *p = &sim->p;
+  const rl_bdf_params *p = &b->p;
   if ((flag = CVodeInit(b->cv, rhs, sim->t, b->y)) ||
       (flag = CVodeWFtolerances(b->cv, weights)) ||
       (flag = CVodeSetUserData(b->cv, b)) || (flag = CVodeSetMaxNumSteps(b->cv, 100000)) ||
@@ -272,7 +289,7 @@ rl_bdf *rl_bdf_new(rl_sim *sim, rl_err *err) {
       (p->dt_max > 0 && (flag = CVodeSetMaxStep(b->cv, p->dt_max))) ||
       (p->dt_init > 0 && (flag = CVodeSetInitStep(b->cv, p->dt_init)))) {
     cv_failed(b, flag, "setting up CVODE", err);
-    rl_bdf_free(b);
+    bdf_destroy(b);
     return NULL;
   }
   if (p->linsol == RL_LINSOL_DENSE) {
@@ -294,14 +311,15 @@ rl_bdf *rl_bdf_new(rl_sim *sim, rl_err *err) {
   }
   if (flag) {
     cv_failed(b, flag, "setting up the linear solver", err);
-    rl_bdf_free(b);
+    bdf_destroy(b);
     return NULL;
   }
   b->started = 1;
   return b;
 }
 
-void rl_bdf_free(rl_bdf *b) {
+static void bdf_destroy(void *self) {
+  rl_bdf *b = self;
   if (!b) return;
   CVodeFree(&b->cv);
   SUNLinSolFree(b->ls);
@@ -317,7 +335,7 @@ void rl_bdf_free(rl_bdf *b) {
 static void run_counts(const rl_bdf *b, long *jac, long *lin, long *rej, long *loc) {
   long etf = 0, ncf = 0;
   *jac = *lin = *loc = 0;
-  switch (b->sim->p.linsol) {
+  switch (b->p.linsol) {
   case RL_LINSOL_DENSE:
     CVodeGetNumJacEvals(b->cv, jac);
     break;
@@ -336,8 +354,8 @@ static void run_counts(const rl_bdf *b, long *jac, long *lin, long *rej, long *l
   *rej = etf + ncf;
 }
 
-void rl_bdf_stats(const rl_sim *sim, rl_sim_stats *st) {
-  const rl_bdf *b = sim->bdf;
+static void bdf_stats(const void *self, rl_sim_stats *st) {
+  const rl_bdf *b = self;
   long jac, lin, rej, loc;
   run_counts(b, &jac, &lin, &rej, &loc);
   st->jacobians = b->jac + jac;
@@ -348,15 +366,15 @@ void rl_bdf_stats(const rl_sim *sim, rl_sim_stats *st) {
 
 /* A new trajectory from the rods as they are, at sim->t (CVODE restarts at
    order 1). */
-static int restart(rl_sim *sim, rl_err *err) {
-  rl_bdf *b = sim->bdf;
+static int restart(rl_bdf *b, rl_err *err) {
+  rl_sim *sim = b->sim;
   long jac, lin, rej, loc;
   run_counts(b, &jac, &lin, &rej, &loc);
   b->jac += jac, b->lin += lin, b->rej += rej, b->loc += loc;
   b->setups = 0;
   store(sim, N_VGetArrayPointer(b->y));
   int flag = CVodeReInit(b->cv, sim->t, b->y);
-  if (!flag && sim->p.linsol == RL_LINSOL_LOCAL)
+  if (!flag && b->p.linsol == RL_LINSOL_LOCAL)
     flag = CVBBDPrecReInit(b->cv, LOCAL_BAND, LOCAL_BAND, 0.0);
   if (flag) return cv_failed(b, flag, "restarting CVODE", err);
   b->root_on = -1; /* set again below */
@@ -366,8 +384,8 @@ static int restart(rl_sim *sim, rl_err *err) {
 }
 
 /* The stop time and the energy root, as the sim has them now. */
-static int settings(rl_sim *sim, rl_err *err) {
-  rl_bdf *b = sim->bdf;
+static int settings(rl_bdf *b, rl_err *err) {
+  const rl_sim *sim = b->sim;
   int flag = 0;
   if (b->root_on != sim->root_on || (sim->root_on && b->e_root != sim->e_root)) {
     int down = -1; /* only crossings from above */
@@ -384,23 +402,24 @@ static int settings(rl_sim *sim, rl_err *err) {
 }
 
 /* Back to the solver's own state after a failure or a shown state. */
-static void resume(rl_sim *sim) {
-  rl_bdf *b = sim->bdf;
+static void resume(rl_bdf *b) {
+  rl_sim *sim = b->sim;
   load(sim, N_VGetArrayPointer(b->y));
   sim->t = b->t_n;
   b->showing = 0;
   rl_sim_mark_stepped(sim);
 }
 
-int rl_bdf_step(rl_sim *sim, long nsteps, rl_err *err) {
-  rl_bdf *b = sim->bdf;
+static int bdf_step(void *self, long nsteps, rl_err *err) {
+  rl_bdf *b = self;
+  rl_sim *sim = b->sim;
   int rc;
   if (b->restart || rl_sim_changed_outside(sim)) {
-    if ((rc = restart(sim, err))) return rc;
+    if ((rc = restart(b, err))) return rc;
   } else if (b->showing) {
-    resume(sim);
+    resume(b);
   }
-  if ((rc = settings(sim, err))) return rc;
+  if ((rc = settings(b, err))) return rc;
   for (long s = 0; s < nsteps; s++) {
     if ((rc = rl_sim_check_interrupt(sim, err))) return rc;
     /* the work of loads and motors (M43), by the trapezoid rule over the step */
@@ -421,7 +440,7 @@ int rl_bdf_step(rl_sim *sim, long nsteps, rl_err *err) {
     int flag = CVode(b->cv, tout, b->yout, &tret, CV_ONE_STEP);
     CVodeGetNumSteps(b->cv, &after);
     if (flag < 0) {
-      resume(sim);
+      resume(b);
       if (b->cb_failed) {
         if (err) *err = b->cb_err;
         return b->cb_err.code;
@@ -442,7 +461,7 @@ int rl_bdf_step(rl_sim *sim, long nsteps, rl_err *err) {
     sim->stats.steps += after - before;
     sim->at_root = flag == CV_ROOT_RETURN;
     if ((rc = rl_sim_check_state(sim, 0, err))) {
-      resume(sim);
+      resume(b);
       return rc;
     }
     if (outside) {
@@ -455,8 +474,9 @@ int rl_bdf_step(rl_sim *sim, long nsteps, rl_err *err) {
   return RL_OK;
 }
 
-int rl_bdf_show(rl_sim *sim, double t, rl_err *err) {
-  rl_bdf *b = sim->bdf;
+static int bdf_show(void *self, double t, rl_err *err) {
+  rl_bdf *b = self;
+  rl_sim *sim = b->sim;
   if (b->restart || rl_sim_changed_outside(sim)) {
     if (t == sim->t) return RL_OK;
     return rl_err_set(err, RL_EINVAL, "the rods changed since the last step: only their "
@@ -466,7 +486,7 @@ int rl_bdf_show(rl_sim *sim, double t, rl_err *err) {
     return rl_err_set(err, RL_EINVAL, "t = %.9g s is outside the last step [%.9g, %.9g] s",
                       t, b->t_prev, b->t_n);
   if (t == b->t_n) {
-    resume(sim);
+    resume(b);
     return RL_OK;
   }
   int flag = CVodeGetDky(b->cv, t, 0, b->yout);
@@ -478,8 +498,9 @@ int rl_bdf_show(rl_sim *sim, double t, rl_err *err) {
   return RL_OK;
 }
 
-void rl_bdf_span(const rl_sim *sim, double *t0, double *t1) {
-  const rl_bdf *b = sim->bdf;
+static void bdf_span(const void *self, double *t0, double *t1) {
+  const rl_bdf *b = self;
+  const rl_sim *sim = b->sim;
   if (b->restart || rl_sim_changed_outside(sim)) {
     *t0 = *t1 = sim->t;
     return;
@@ -487,3 +508,30 @@ void rl_bdf_span(const rl_sim *sim, double *t0, double *t1) {
   *t0 = b->t_prev;
   *t1 = b->t_n;
 }
+
+/* Its solver goes on from the rods as they are, at any time. */
+static int bdf_check_clock(const void *self, long steps, double t, rl_err *err) {
+  return RL_OK;
+}
+
+/* Positions err by a few rtol of ds: a relaxed rod's energy wanders at that
+   level (measured up to 2 rtol with the Table 4.3 rod after its relaxation). */
+static double bdf_noise_strain(const void *self) {
+  return fmax(1e-6, 3 * ((const rl_bdf *)self)->p.rtol);
+}
+
+static int bdf_explain(const void *self, const char *head, int mode, double rate, double dt,
+                       rl_err *err) {
+  if (mode < 0)
+    return rl_err_set(err, RL_EUNSTABLE, "%s; tighten 'rtol', bound the step ('dt_max') or "
+                      "lower 'max_order' (2 is A-stable)", head);
+  return rl_err_set(err, RL_EUNSTABLE, "%s. The stiffest mode of this state is %s (rate "
+                    "%.3g 1/s); tighten 'rtol', bound the step ('dt_max' below %.3g s) or lower "
+                    "'max_order' (2 is A-stable)",
+                    head, rl_mode_name(mode), rate, 1 / rate);
+}
+
+const rl_integrator_ops rl_bdf_ops = {
+  .create = bdf_create, .destroy = bdf_destroy, .step = bdf_step, .show = bdf_show,
+  .span = bdf_span, .stats = bdf_stats, .check_clock = bdf_check_clock,
+  .noise_strain = bdf_noise_strain, .explain = bdf_explain};

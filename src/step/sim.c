@@ -1,17 +1,15 @@
 /*
 ** Rods in one Stokes flow: the evaluation every integrator calls (forces,
-** Stokes sums: docs/model.md M16-M18), energy, the blow-up checks and their
-** diagnosis (M33-M35). The integrators are in step/euler.c and step/bdf.c.
+** Stokes sums: docs/model.md M16-M18), energy, loads and clamps, and the
+** integrator chosen by the method (step/integrator.h), called through its
+** interface only. The blow-up checks and warnings are in step/diagnose.c.
 */
 #include <math.h>
 #include <signal.h>
-#include <stdarg.h>
 #include <stdint.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "step/params.h"
 #include "step/clamp.h"
@@ -19,7 +17,17 @@
 #include "step/sim_impl.h"
 #include "util/vec3.h"
 
-const char *rl_method_name(rl_method m) { return rl_method_names[m == RL_BDF]; }
+/* The integrator of each method: adding one is a line here (step/integrator.h). */
+static const rl_integrator_ops *const integrators[] = {
+  [RL_EULER] = &rl_euler_ops,
+  [RL_BDF] = &rl_bdf_ops,
+};
+
+static const rl_integrator_ops *integrator_of(rl_method m) {
+  return (unsigned)m < sizeof integrators / sizeof *integrators ? integrators[m] : NULL;
+}
+
+const char *rl_method_name(rl_method m) { return integrator_of(m) ? rl_method_names[m] : "?"; }
 
 /* Every position and frame entry of the rod finite: where it is not, says which. */
 static int rod_finite(const rl_rod *rod, size_t i, rl_err *err) {
@@ -40,7 +48,7 @@ static int rod_finite(const rl_rod *rod, size_t i, rl_err *err) {
 /* The sim's parameters by their table (step/params.h), bdf's zeros made its
    defaults, contact by its own. */
 static int check_params(rl_sim_params *p, rl_err *err) {
-  if (p->method != RL_EULER && p->method != RL_BDF)
+  if (!integrator_of(p->method))
     return rl_err_set(err, RL_EINVAL, "unknown method %d", (int)p->method);
   rl_param_fill_zeros(&rl_sim_param_set, p, (int)p->method);
   int rc = rl_param_check(&rl_sim_param_set, p, (int)p->method, err);
@@ -88,23 +96,19 @@ rl_sim *rl_sim_new(const rl_sim_params *params, rl_rod *const *rods, size_t nrod
   sim->energy = calloc(nrods, sizeof *sim->energy);
   sim->version = calloc(nrods, sizeof *sim->version);
   sim->stepped = calloc(nrods, sizeof *sim->stepped);
-  sim->xs = malloc(nrods * sizeof *sim->xs);
-  sim->ds = malloc(nrods * sizeof *sim->ds);
   size_t sz = 3 * nodes * sizeof(double);
   sim->x = malloc(sz);
   sim->g = malloc(sz);
   sim->m = malloc(sz);
   sim->u = malloc(sz);
   sim->w = malloc(sz);
-  sim->u_prev = malloc(sz);
-  sim->w_prev = malloc(sz);
   sim->loads = calloc(nrods, sizeof *sim->loads);
   sim->loads_version = calloc(nrods, sizeof *sim->loads_version);
   sim->pool = rl_pool_new();
   sim->stokes = sim->pool ? rl_stokes_new(nodes, sim->pool) : NULL;
   if (!sim->rods || !sim->offset || !sim->energy || !sim->version || !sim->stepped ||
-      !sim->xs || !sim->ds || !sim->x || !sim->g || !sim->m || !sim->u || !sim->w ||
-      !sim->u_prev || !sim->w_prev || !sim->loads || !sim->loads_version || !sim->stokes) {
+      !sim->x || !sim->g || !sim->m || !sim->u || !sim->w || !sim->loads ||
+      !sim->loads_version || !sim->stokes) {
     rl_sim_free(sim);
     rl_err_set(err, RL_ENOMEM, "no memory for a sim of %zu nodes", nodes);
     return NULL;
@@ -115,9 +119,9 @@ rl_sim *rl_sim_new(const rl_sim_params *params, rl_rod *const *rods, size_t nrod
     o += rl_rod_n(rods[i]);
     sim->stepped[i] = rl_rod_version(rods[i]) - 1; /* not stepped yet */
   }
-  sim->chunk = nodes / 1024 + 32; /* at most 1024 tasks */
   sim->t_stop = NAN;
-  if (p.method == RL_BDF && !(sim->bdf = rl_bdf_new(sim, err))) {
+  sim->integrator = integrator_of(p.method);
+  if (!(sim->istate = sim->integrator->create(sim, err))) {
     rl_sim_free(sim);
     return NULL;
   }
@@ -126,14 +130,12 @@ rl_sim *rl_sim_new(const rl_sim_params *params, rl_rod *const *rods, size_t nrod
 
 void rl_sim_free(rl_sim *sim) {
   if (!sim) return;
-  rl_bdf_free(sim->bdf);
+  if (sim->istate) sim->integrator->destroy(sim->istate);
   free(sim->rods);
   free(sim->offset);
   free(sim->energy);
   free(sim->version);
   free(sim->stepped);
-  free(sim->xs);
-  free(sim->ds);
   free(sim->loads);
   free(sim->loads_version);
   free(sim->ext);
@@ -145,8 +147,6 @@ void rl_sim_free(rl_sim *sim) {
   free(sim->u);
   free(sim->w);
   free(sim->parts);
-  free(sim->u_prev);
-  free(sim->w_prev);
   rl_stokes_free(sim->stokes);
   rl_pool_free(sim->pool);
   free(sim);
@@ -158,7 +158,7 @@ long rl_sim_steps(const rl_sim *sim) { return sim->steps; }
 
 rl_sim_stats rl_sim_stats_get(const rl_sim *sim) {
   rl_sim_stats st = sim->stats;
-  if (sim->bdf) rl_bdf_stats(sim, &st);
+  sim->integrator->stats(sim->istate, &st);
   return st;
 }
 
@@ -422,9 +422,8 @@ int rl_sim_power(rl_sim *sim, double *power, double *force_part, double *torque_
 int rl_sim_set_clock(rl_sim *sim, long steps, double t, rl_err *err) {
   if (steps < 0) return rl_err_set(err, RL_EINVAL, "the step count must be >= 0, got %ld", steps);
   if (!(t >= 0) || !isfinite(t)) return rl_err_set(err, RL_EINVAL, "the time must be >= 0, got %g", t);
-  if (sim->p.method == RL_EULER && t != (double)steps * sim->p.dt)
-    return rl_err_set(err, RL_EINVAL, "t = %.17g is not %ld steps of dt = %g", t, steps,
-                      sim->p.dt);
+  int rc = sim->integrator->check_clock(sim->istate, steps, t, err);
+  if (rc) return rc;
   sim->steps = steps;
   sim->t = t;
   sim->forces_valid = sim->flow_valid = 0;
@@ -451,308 +450,6 @@ int rl_sim_flow_at(rl_sim *sim, size_t npoints, const double *points, double *u,
   return RL_OK;
 }
 
-/* One warning of rl_sim_regime, formatted. */
-static int warn(rl_warn_fn fn, void *ctx, const char *fmt, ...) RL_PRINTF(3, 4);
-static int warn(rl_warn_fn fn, void *ctx, const char *fmt, ...) {
-  char msg[600];
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(msg, sizeof msg, fmt, ap);
-  va_end(ap);
-  if (fn) fn(ctx, msg);
-  return 1;
-}
-
-int rl_sim_regime(const rl_sim *sim, rl_warn_fn fn, void *ctx) {
-  const rl_sim_params *p = &sim->p;
-  int count = 0;
-  double water = rl_units_water(sim->p.units);
-  if (p->mu < RL_REGIME_MU_LOW * water || p->mu > RL_REGIME_MU_HIGH * water)
-    count += warn(fn, ctx, "mu = %g is %.3g times water's viscosity (%g %s) in the sim's units "
-                  "'%s': a number meant for other units? (docs/PHYSICS.md, \"Units\")", p->mu,
-                  p->mu / water, water, rl_units_label(sim->p.units, RL_Q_VISCOSITY),
-                  rl_units_name(sim->p.units));
-  for (size_t i = 0; i < sim->nrods; i++) {
-    const rl_rod *rod = sim->rods[i];
-    double ratio = p->eps / rl_rod_ds(rod);
-    rl_moduli md = rl_rod_moduli(rod);
-    if (sim->p.units != RL_UNITS_THESIS && md.a[0] == 3.5e-3 && md.b[0] == 0.8)
-      count += warn(fn, ctx, "rod %zu has the default moduli of thesis Table 4.2, which are in "
-                    "the thesis' units (a = 3.5e-3 dag um^3 s^-2 = 35 pN um^2), but the sim's "
-                    "units are '%s': set them with rod:moduli (docs/PHYSICS.md, \"Units\")",
-                    i + 1, rl_units_name(sim->p.units));
-    if (ratio > RL_REGIME_EPS_DS_HIGH)
-      count += warn(fn, ctx, "rod %zu: eps/ds = %.3g > %g: the mobility has nearly immobile "
-                    "modes shorter than eps (condition number above %.0e), so the late "
-                    "relaxation does not converge as ds shrinks; keep eps/ds in %g..%g "
-                    "(docs/PHYSICS.md, \"Resolution in ds\", docs/figures/physics_condition.png)",
-                    i + 1, ratio, RL_REGIME_EPS_DS_HIGH, RL_REGIME_COND_AT_HIGH,
-                    RL_REGIME_EPS_DS_LOW, RL_REGIME_EPS_DS_HIGH);
-    else if (ratio < RL_REGIME_EPS_DS_LOW)
-      count += warn(fn, ctx, "rod %zu: eps/ds = %.3g < %g: the blobs do not overlap, the rod "
-                    "is a string of beads, and forward Euler needs dt ~ eps^3/ds, a bound the "
-                    "blow-up check does not name; keep eps/ds in %g..%g (docs/PHYSICS.md, "
-                    "\"Warnings\", docs/figures/physics_condition.png)",
-                    i + 1, ratio, RL_REGIME_EPS_DS_LOW, RL_REGIME_EPS_DS_LOW,
-                    RL_REGIME_EPS_DS_HIGH);
-    const rl_wave *w = rl_rod_wave(rod);
-    if (!w || w->sigma == 0 || w->tau == 0) continue;
-    double kap = fmax(fabs(w->kappa1), fabs(w->kappa2)), tau = fabs(w->tau);
-    double radius = kap / (kap * kap + tau * tau); /* M26 */
-    if (p->eps > RL_REGIME_EPS_RADIUS * radius * (1 + 1e-9)) /* Sim 1 sits at r/2: not warned */
-      count += warn(fn, ctx, "rod %zu: eps = %g is %.2g times the radius %.3g of the helix its "
-                    "wave Omega drives (M26): above %g times it the swimming speed is set by "
-                    "the blob size, peaking near eps = radius, and driven by the torques' "
-                    "rotlets (docs/PHYSICS.md, \"Swimming speed and eps\", "
-                    "docs/figures/physics_swim_eps.png)",
-                    i + 1, p->eps, p->eps / radius, radius, RL_REGIME_EPS_RADIUS);
-  }
-  return count;
-}
-
-int rl_sim_mobility_condition(rl_sim *sim, double *cond, double *lmin, double *lmax,
-                              rl_err *err) {
-  if (sim->nodes > RL_SIM_MOBILITY_NMAX)
-    return rl_err_set(err, RL_EINVAL, "the mobility of %zu nodes is too large to decompose "
-                      "(at most %d nodes)", sim->nodes, RL_SIM_MOBILITY_NMAX);
-  int rc = compute_flow(sim, sim->t, err);
-  if (rc) return rc;
-  const size_t N = 6 * sim->nodes;
-  double *K = malloc(N * N * sizeof *K), lo, hi;
-  if (!K) return rl_err_set(err, RL_ENOMEM, "no memory for the mobility of %zu nodes", sim->nodes);
-  rl_mobility_matrix(sim->nodes, sim->x, sim->p.eps, K);
-  rc = rl_sym_extreme_eigenvalues(N, K, &lo, &hi, err);
-  free(K);
-  if (rc) return rc;
-  /* the entries' own rounding moves eigenvalues by ~1e-16 hi: below 1e-15 hi
-     the smallest one is not resolved */
-  if (cond) *cond = lo > 1e-15 * hi ? hi / lo : INFINITY;
-  if (lmin) *lmin = lo;
-  if (lmax) *lmax = hi;
-  return RL_OK;
-}
-
-/* ---------- blow-up: detection (M34) and diagnosis (M33, M35) ---------- */
-
-static const char *const mode_names[5] = {"bending", "twist", "shear", "stretch", "tether"};
-
-/* The a priori bounds of M33 and M35 for a step dt, largest first: which
-   spring of the model is stiffest for forward Euler. */
-static int a_priori(const rl_sim *sim, double dt, double *value) {
-  const rl_sim_params *p = &sim->p;
-  double mob = 1.0 / (4 * RL_PI * p->mu * p->eps);                    /* M18 */
-  double rmob = 5.0 / (16 * RL_PI * p->mu * p->eps * p->eps * p->eps); /* M18 */
-  double v[5] = {0, 0, 0, 0, 0};
-  for (size_t i = 0; i < sim->nrods; i++) {
-    const rl_rod *rod = sim->rods[i];
-    rl_moduli md = rl_rod_moduli(rod);
-    double ds = rl_rod_ds(rod);
-    v[0] = fmax(v[0], dt * fmax(md.a[0], md.a[1]) / ds * rmob); /* M35 */
-    v[1] = fmax(v[1], dt * md.a[2] / ds * rmob);                /* M35 */
-    v[2] = fmax(v[2], dt * fmax(md.b[0], md.b[1]) / ds * mob);  /* M33 */
-    v[3] = fmax(v[3], dt * md.b[2] / ds * mob);                 /* M33 */
-    for (size_t k = 0; k < rl_rod_ntethers(rod); k++)
-      v[4] = fmax(v[4], dt * rl_rod_tether(rod, k)->stiffness * mob); /* M33 */
-  }
-  int best = 0;
-  for (int c = 1; c < 5; c++)
-    if (v[c] > v[best]) best = c;
-  *value = v[best];
-  return best;
-}
-
-/* The state (positions, frames) of every rod, saved or put back. */
-typedef struct saved_state {
-  double *x, *d;
-} saved_state;
-
-static int save_state(rl_sim *sim, saved_state *s) {
-  s->x = malloc(3 * sim->nodes * sizeof(double));
-  s->d = malloc(9 * sim->nodes * sizeof(double));
-  if (!s->x || !s->d) {
-    free(s->x);
-    free(s->d);
-    return -1;
-  }
-  for (size_t i = 0; i < sim->nrods; i++) {
-    size_t o = sim->offset[i], n = rl_rod_n(sim->rods[i]);
-    memcpy(s->x + 3 * o, rl_rod_positions(sim->rods[i]), 3 * n * sizeof(double));
-    memcpy(s->d + 9 * o, rl_rod_frames(sim->rods[i]), 9 * n * sizeof(double));
-  }
-  return 0;
-}
-
-/* The saved state moved by h (vu, vw): positions by h vu, frames turned by h vw. */
-static void put_state(rl_sim *sim, const saved_state *s, double h, const double *vu,
-                      const double *vw) {
-  for (size_t i = 0; i < sim->nrods; i++) {
-    size_t o = sim->offset[i], n = rl_rod_n(sim->rods[i]);
-    double *x = rl_rod_positions_mut(sim->rods[i]), *d = rl_rod_frames_mut(sim->rods[i]);
-    memcpy(x, s->x + 3 * o, 3 * n * sizeof(double));
-    memcpy(d, s->d + 9 * o, 9 * n * sizeof(double));
-    if (h == 0) continue;
-    for (size_t k = 0; k < n; k++) {
-      for (int c = 0; c < 3; c++) x[3 * k + c] += h * vu[3 * (o + k) + c];
-      rl_frame_rotate(d + 9 * k, vw + 3 * (o + k), h);
-    }
-  }
-}
-
-/* max over nodes of |vu|/ds and |vw|: the size of a motion, in segments and radians. */
-static double motion_size(const rl_sim *sim, const double *vu, const double *vw) {
-  double s = 0;
-  for (size_t i = 0; i < sim->nrods; i++) {
-    double ds = rl_rod_ds(sim->rods[i]);
-    for (size_t k = sim->offset[i]; k < sim->offset[i] + rl_rod_n(sim->rods[i]); k++)
-      s = fmax(s, fmax(sqrt(rl_dot3(vu + 3 * k, vu + 3 * k)) / ds,
-                       sqrt(rl_dot3(vw + 3 * k, vw + 3 * k))));
-  }
-  return s;
-}
-
-/*
-** The stiffest mode of the current state (M35): power iteration on the
-** Jacobian of (u, w), each product a difference quotient of the flow along
-** the mode (a dozen Stokes sums), from the state's own velocities; then the
-** energy components' second differences along the mode say which spring it
-** strains. Returns the mode's component (0..4) and its rate, or -1.
-*/
-static int stiffest_mode(rl_sim *sim, double *rate) {
-  const size_t n3 = 3 * sim->nodes;
-  saved_state s;
-  double *v = malloc(4 * n3 * sizeof(double));
-  if (!v || save_state(sim, &s)) {
-    free(v);
-    return -1;
-  }
-  double *vu = v, *vw = v + n3, *f0 = v + 2 * n3, *f0w = v + 3 * n3;
-  int best = -1;
-  if (compute_flow(sim, sim->t, NULL)) goto done;
-  memcpy(f0, sim->u, n3 * sizeof(double));
-  memcpy(f0w, sim->w, n3 * sizeof(double));
-  memcpy(vu, f0, n3 * sizeof(double));
-  memcpy(vw, f0w, n3 * sizeof(double));
-  if (!(motion_size(sim, vu, vw) > 0))
-    for (size_t j = 0; j < n3; j++) vu[j] = (j / 3) % 2 ? 1 : -1; /* a rod at rest */
-  double lambda = 0;
-  for (int it = 0; it < 12; it++) {
-    double size = motion_size(sim, vu, vw);
-    if (!(size > 0) || !isfinite(size)) goto done;
-    double h = 1e-7 / size;
-    put_state(sim, &s, h, vu, vw);
-    if (compute_flow(sim, sim->t, NULL)) goto done;
-    for (size_t j = 0; j < n3; j++) {
-      vu[j] = (sim->u[j] - f0[j]) / h;
-      vw[j] = (sim->w[j] - f0w[j]) / h;
-    }
-    lambda = motion_size(sim, vu, vw) / size; /* |J v| / |v| */
-  }
-  /* the energy split of the mode: E_c(y + a v) + E_c(y - a v) - 2 E_c(y) */
-  double a = 1e-4 / motion_size(sim, vu, vw), share[5] = {0, 0, 0, 0, 0};
-  for (int sgn = -1; sgn <= 1; sgn++) {
-    rl_energy e;
-    put_state(sim, &s, sgn * a, vu, vw);
-    if (rl_sim_energy(sim, &e, NULL, NULL)) goto done;
-    double comp[5] = {e.bend, e.twist, e.shear, e.stretch, e.tether};
-    for (int c = 0; c < 5; c++) share[c] += (sgn == 0 ? -2 : 1) * comp[c];
-  }
-  best = 0;
-  for (int c = 1; c < 5; c++)
-    if (fabs(share[c]) > fabs(share[best])) best = c;
-  *rate = lambda;
-done:
-  put_state(sim, &s, 0, NULL, NULL);
-  free(s.x);
-  free(s.d);
-  free(v);
-  return best;
-}
-
-int rl_sim_unstable(rl_sim *sim, double dt, const char *what, rl_err *err) {
-  char head[512];
-  snprintf(head, sizeof head, "run went unstable at step %ld (t = %.9g s): %s", sim->steps,
-           sim->t, what);
-  double rate = 0;
-  int mode = stiffest_mode(sim, &rate);
-  if (sim->p.method == RL_BDF) {
-    if (mode < 0)
-      return rl_err_set(err, RL_EUNSTABLE, "%s; tighten 'rtol', bound the step ('dt_max') or "
-                        "lower 'max_order' (2 is A-stable)", head);
-    return rl_err_set(err, RL_EUNSTABLE, "%s. The stiffest mode of this state is %s (rate "
-                      "%.3g 1/s); tighten 'rtol', bound the step ('dt_max' below %.3g s) or lower "
-                      "'max_order' (2 is A-stable)",
-                      head, mode_names[mode], rate, 1 / rate);
-  }
-  const char *advice[5] = {"lower dt or a1, a2, or raise mu", "lower dt or a3, or raise mu",
-                           "lower dt or b1, b2, or raise mu", "lower dt or b3, or raise mu",
-                           "lower dt or the tether stiffness, or raise mu"};
-  if (mode < 0) { /* no finite state to measure: the a priori bounds */
-    double v;
-    mode = a_priori(sim, dt, &v);
-    return rl_err_set(err, RL_EUNSTABLE, "%s. Likely cause, from the bounds of docs/model.md "
-                      "M33/M35: the %s springs, dt*k/(4 pi mu eps) = %.3g (forward Euler "
-                      "needs about < 2); %s, or use method = \"bdf\"", head, mode_names[mode],
-                      v, advice[mode]);
-  }
-  return rl_err_set(err, RL_EUNSTABLE, "%s. The stiffest mode of this state is %s, rate "
-                    "%.3g 1/s: dt*rate = %.3g, and forward Euler needs < 2 (dt < %.3g s); "
-                    "%s, or use method = \"bdf\"", head, mode_names[mode], rate, dt * rate,
-                    2 / rate, advice[mode]);
-}
-
-/*
-** The energy floor below which a rise is noise: strains of 1e-6 (round-off),
-** or with bdf of a few rtol, the error it allows in a position over ds (a
-** relaxed rod's energy wanders at that level: measured up to 2 rtol with the
-** Table 4.3 rod after its relaxation). Stretch strains cost b3, bending
-** strains (a position error over ds^2) a / ds^2.
-*/
-static double energy_floor(const rl_sim *sim) {
-  double strain = sim->p.method == RL_BDF ? fmax(1e-6, 3 * sim->p.rtol) : 1e-6, f = 0;
-  for (size_t i = 0; i < sim->nrods; i++) {
-    rl_moduli md = rl_rod_moduli(sim->rods[i]);
-    double ds = rl_rod_ds(sim->rods[i]);
-    double a = fmax(md.a[0], fmax(md.a[1], md.a[2]));
-    f += strain * strain * (fmax(md.b[2], 1e-300) + a / (ds * ds)) * ds *
-         (double)rl_rod_n(sim->rods[i]);
-  }
-  return f;
-}
-
-int rl_sim_check_state(rl_sim *sim, double dt, rl_err *err) {
-  rl_energy e;
-  int rc = rl_sim_energy(sim, &e, NULL, err);
-  if (rc) return rc;
-  if (!isfinite(e.total)) return rl_sim_unstable(sim, dt, "the energy is not finite", err);
-  /* M34: with no Omega depending on time the flow is a gradient flow */
-  if (sim->autonomous && e.total > 2 * sim->e_min + energy_floor(sim)) {
-    char what[160];
-    snprintf(what, sizeof what, "the energy rose from %.6g to %.6g although no Omega "
-             "depends on time", sim->e_min, e.total);
-    return rl_sim_unstable(sim, dt, what, err);
-  }
-  if (e.total < sim->e_min) sim->e_min = e.total;
-  if (dt == 0) return RL_OK;
-  if ((rc = compute_flow(sim, sim->t, err))) return rc;
-  for (size_t i = 0; i < sim->nrods; i++) {
-    const double ds = rl_rod_ds(sim->rods[i]);
-    const double *u = sim->u + 3 * sim->offset[i], *w = sim->w + 3 * sim->offset[i];
-    for (size_t k = 0; k < rl_rod_n(sim->rods[i]); k++) {
-      char what[160];
-      if (!(rl_dot3(u + 3 * k, u + 3 * k) * dt * dt <= ds * ds))
-        snprintf(what, sizeof what, "node %zu of rod %zu would move more than ds in one step",
-                 k + 1, i + 1);
-      else if (!(rl_dot3(w + 3 * k, w + 3 * k) * dt * dt <= 1))
-        snprintf(what, sizeof what, "the frame of node %zu of rod %zu would turn %.3g rad "
-                 "in one step", k + 1, i + 1, sqrt(rl_dot3(w + 3 * k, w + 3 * k)) * dt);
-      else
-        continue;
-      return rl_sim_unstable(sim, dt, what, err);
-    }
-  }
-  return RL_OK;
-}
-
 int rl_sim_step(rl_sim *sim, long nsteps, rl_err *err) {
   sim->at_root = 0;
   if (nsteps <= 0) return RL_OK;
@@ -762,30 +459,20 @@ int rl_sim_step(rl_sim *sim, long nsteps, rl_err *err) {
     if (rl_rod_omega_kind(sim->rods[i]) != RL_OMEGA_CONST) sim->autonomous = 0;
   if (rl_sim_changed_outside(sim)) { /* a new trajectory starts here */
     sim->e_min = INFINITY;
-    sim->have_prev = sim->reversals = 0;
     for (size_t i = 0; i < sim->nrods; i++) {
       int rc = rod_finite(sim->rods[i], i, err);
       if (rc) return rc;
     }
   }
-  return sim->p.method == RL_BDF ? rl_bdf_step(sim, nsteps, err)
-                                 : rl_euler_step(sim, nsteps, err);
+  return sim->integrator->step(sim->istate, nsteps, err);
 }
 
 int rl_sim_show(rl_sim *sim, double t, rl_err *err) {
-  if (sim->p.method == RL_BDF) return rl_bdf_show(sim, t, err);
-  if (t != sim->t)
-    return rl_err_set(err, RL_EINVAL, "method \"euler\" has states at multiples of dt only; "
-                      "t = %.9g s is not the current %.9g s", t, sim->t);
-  return RL_OK;
+  return sim->integrator->show(sim->istate, t, err);
 }
 
 void rl_sim_show_span(const rl_sim *sim, double *t0, double *t1) {
-  if (sim->p.method == RL_BDF) {
-    rl_bdf_span(sim, t0, t1);
-    return;
-  }
-  *t0 = *t1 = sim->t;
+  sim->integrator->span(sim->istate, t0, t1);
 }
 
 int rl_sim_set_loads(rl_sim *sim, rl_loads *loads, rl_err *err) {

@@ -1,6 +1,7 @@
 /*
-** Inside the sim: the state the integrators (step/euler.c, step/bdf.c)
-** share with the sim's evaluation (step/sim.c). Not a public header.
+** Inside the sim: the state the integrators (step/integrator.h) share with
+** the sim's evaluation (step/sim.c) and its diagnosis (step/diagnose.c).
+** Not a public header.
 */
 #ifndef RL_SIM_IMPL_H
 #define RL_SIM_IMPL_H
@@ -8,10 +9,9 @@
 #include "kernel/stokes_fast.h"
 #include "step/clamp.h"
 #include "step/contact.h"
+#include "step/integrator.h"
 #include "step/sim.h"
 #include "util/pool.h"
-
-typedef struct rl_bdf rl_bdf;
 
 struct rl_sim {
   rl_sim_params p;
@@ -47,13 +47,11 @@ struct rl_sim {
   /* docs/PHYSICS.md: what drives u */
   double *parts;             /* 15 * nodes, once asked for: u and w of g alone, */
   int parts_valid;           /* of m alone, and 3 * nodes zeros */
-  /* Euler */
-  double **xs, **ds;         /* each rod's positions and frames, during an update */
-  size_t chunk;              /* nodes per task of the update */
-  double *u_prev, *w_prev;   /* the velocities of the step before */
-  int have_prev, reversals;  /* consecutive steps whose velocity reversed and grew */
-  /* bdf */
-  rl_bdf *bdf;
+  /* the integrator that steps the sim, and its state */
+  const rl_integrator_ops *integrator;
+  void *istate;
+  /* what a run asks of it (rl_sim_set_stop_time, rl_sim_set_energy_root):
+     an integrator that chooses its steps honours them, Euler ignores them */
   double t_stop;
   int root_on, at_root;
   double e_root;
@@ -70,25 +68,21 @@ int rl_sim_changed_outside(const rl_sim *sim);
 /* Record the rods' versions as the integrator's own writes. */
 void rl_sim_mark_stepped(rl_sim *sim);
 
-/* The checks of docs/model.md M34 on the current state (forces and flow
-   computed): RL_OK or RL_EUNSTABLE with the diagnosis of explain. dt is
-   the step about to be taken. */
+/* The checks of docs/model.md M34 on the current state (step/diagnose.c):
+   RL_OK or RL_EUNSTABLE with the diagnosis of rl_sim_unstable. dt is the
+   step about to be taken. */
 int rl_sim_check_state(rl_sim *sim, double dt, rl_err *err);
 /* RL_EINTERRUPT (and the flag cleared) if the interrupt flag is set, before a step. */
 int rl_sim_check_interrupt(rl_sim *sim, rl_err *err);
-/* RL_EUNSTABLE: "run went unstable at step N (t): what", and the stiffest
-   mode of the current state (M33, M35), for a step dt. */
+/* RL_EUNSTABLE: "run went unstable at step N (t): what", the stiffest mode
+   of the current state (M33, M35) and the integrator's advice for it
+   (rl_integrator_ops.explain), for a step dt. */
 int rl_sim_unstable(rl_sim *sim, double dt, const char *what, rl_err *err);
-
-int rl_euler_step(rl_sim *sim, long n, rl_err *err);
-
-/* The BDF integrator of a sim (step/bdf.c). */
-rl_bdf *rl_bdf_new(rl_sim *sim, rl_err *err);
-void rl_bdf_free(rl_bdf *b);
-int rl_bdf_step(rl_sim *sim, long n, rl_err *err);
-int rl_bdf_show(rl_sim *sim, double t, rl_err *err);
-void rl_bdf_span(const rl_sim *sim, double *t0, double *t1);
-/* Adds the solver's counters to st. */
-void rl_bdf_stats(const rl_sim *sim, rl_sim_stats *st);
+/* The name of a mode of rl_sim_unstable: "bending", "twist", "shear",
+   "stretch", "tether". */
+const char *rl_mode_name(int mode);
+/* The a priori bounds of M33 and M35 for a forward Euler step dt: the mode
+   of the stiffest spring and dt k/(4 pi mu eps) in *value. */
+int rl_sim_a_priori(const rl_sim *sim, double dt, double *value);
 
 #endif
