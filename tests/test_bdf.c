@@ -395,7 +395,61 @@ static void test_determinism(void) {
   rl_rod_free(b);
 }
 
+/* Whether every position and frame entry of rod is finite. */
+static int rod_is_finite(const rl_rod *rod) {
+  for (size_t k = 0; k < 3 * rl_rod_n(rod); k++)
+    if (!isfinite(rl_rod_positions(rod)[k])) return 0;
+  for (size_t k = 0; k < 9 * rl_rod_n(rod); k++)
+    if (!isfinite(rl_rod_frames(rod)[k])) return 0;
+  return 1;
+}
+
+/* A step the solver cannot take (dt_max = 1e-310, below what it resolves)
+   fails and leaves the last accepted state: finite, at the last time. */
+static void test_failed_step_keeps_state(void) {
+  rl_rod *rod = rl_rod_new_straight(10, 0.1, 0, NULL);
+  rl_rod_set_omega_const(rod, (double[3]){1, 0, PI / 2}, NULL);
+  rl_sim_params p = {8.9e-8, 0.5, 0};
+  p.method = RL_BDF;
+  p.dt_max = 1e-310;
+  rl_sim *sim = rl_sim_new(&p, &rod, 1, NULL);
+  double x0[30];
+  memcpy(x0, rl_rod_positions(rod), sizeof x0);
+  int rc = RL_OK;
+  for (int i = 0; i < 5 && rc == RL_OK; i++) {
+    rc = rl_sim_step(sim, 1, &last_err);
+    CHECK(rod_is_finite(rod), "step %d (rc %d): the state stays finite", i + 1, rc);
+  }
+  CHECK(rc == RL_EUNSTABLE && strstr(last_err.msg, "'dt_max' = 1e-310 s is too small"),
+        "the solver fails, naming dt_max: rc %d, %s", rc, last_err.msg);
+  CHECK(memcmp(x0, rl_rod_positions(rod), sizeof x0) == 0, "the last accepted state is the start");
+  rl_energy e;
+  CHECK(rl_sim_energy(sim, &e, NULL, NULL) == RL_OK && isfinite(e.total), "its energy is finite");
+  rl_sim_free(sim);
+  rl_rod_free(rod);
+}
+
+/* rtol = 1e-300 asks more than doubles resolve: said as such, naming the
+   tolerances, not diagnosed as a blow-up ("tighten 'rtol'"). */
+static void test_too_much_accuracy(void) {
+  rl_rod *rod = rl_rod_new_straight(10, 0.1, 0, NULL);
+  rl_rod_set_omega_const(rod, (double[3]){1, 0, PI / 2}, NULL);
+  rl_sim_params p = {8.9e-8, 0.5, 0};
+  p.method = RL_BDF;
+  p.rtol = 1e-300;
+  rl_sim *sim = rl_sim_new(&p, &rod, 1, NULL);
+  int rc = rl_sim_step(sim, 5, &last_err);
+  CHECK(rc != RL_OK && strstr(last_err.msg, "too much accuracy") &&
+        strstr(last_err.msg, "'rtol' = 1e-300") && strstr(last_err.msg, "'atol'") &&
+        !strstr(last_err.msg, "tighten"), "rc %d: %s", rc, last_err.msg);
+  CHECK(rod_is_finite(rod) && rl_sim_steps(sim) == 0, "the state is the start's");
+  rl_sim_free(sim);
+  rl_rod_free(rod);
+}
+
 int main(void) {
+  test_failed_step_keeps_state();
+  test_too_much_accuracy();
   test_convergence();
   test_run_loop();
   test_energy_root();

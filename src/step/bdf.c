@@ -10,6 +10,7 @@
 ** the two alternatives kept for them (RL_LINSOL_LOCAL, RL_LINSOL_DENSE).
 ** step/integrator.h is its interface.
 */
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -44,6 +45,7 @@ typedef struct rl_bdf {
   void *cv;
   N_Vector y;    /* the solver's state at t_n, the end of its last step */
   N_Vector yout; /* what CVode returns */
+  N_Vector ynew; /* the state at the end of a step, until it is checked */
   SUNMatrix A;   /* dense only */
   SUNLinearSolver ls;
   int started;   /* CVodeInit done */
@@ -275,7 +277,7 @@ static void *bdf_create(rl_sim *sim, rl_err *err) {
   b->y->ops->nvdotprod = b->y->ops->nvdotprodlocal = nv_dot; /* clones copy the ops */
   b->y->ops->nvwsqrsumlocal = nv_wsqrsum;
   b->y->ops->nvwrmsnorm = nv_wrmsnorm;
-  if (!(b->yout = N_VClone(b->y))) {
+  if (!(b->yout = N_VClone(b->y)) || !(b->ynew = N_VClone(b->y))) {
     rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator of %zu nodes", sim->nodes);
     bdf_destroy(b);
     return NULL;
@@ -326,6 +328,7 @@ static void bdf_destroy(void *self) {
   SUNMatDestroy(b->A);
   N_VDestroy(b->y);
   N_VDestroy(b->yout);
+  N_VDestroy(b->ynew);
   SUNContext_Free(&b->ctx);
   free(b->stiff);
   free(b);
@@ -401,6 +404,14 @@ static int settings(rl_bdf *b, rl_err *err) {
   return flag ? cv_failed(b, flag, "setting the stop time or the energy root", err) : RL_OK;
 }
 
+/* Whether every entry of v is finite. */
+static int finite_vector(N_Vector v) {
+  const double *a = N_VGetArrayPointer(v);
+  for (sunindextype i = 0; i < N_VGetLength(v); i++)
+    if (!isfinite(a[i])) return 0;
+  return 1;
+}
+
 /* Back to the solver's own state after a failure or a shown state. */
 static void resume(rl_bdf *b) {
   rl_sim *sim = b->sim;
@@ -445,14 +456,40 @@ static int bdf_step(void *self, long nsteps, rl_err *err) {
         if (err) *err = b->cb_err;
         return b->cb_err.code;
       }
+      if (flag == CV_TOO_MUCH_ACC) /* the tolerances, not the model: no diagnosis */
+        return rl_err_set(err, RL_EINVAL, "bdf cannot step at t = %.9g s: CVODE says too much "
+                          "accuracy is requested ('rtol' = %g, 'atol' = %g are below what "
+                          "double precision resolves in this state); raise 'rtol' or 'atol'",
+                          sim->t, b->p.rtol, b->p.atol);
       char what[700];
       snprintf(what, sizeof what, "the BDF solver failed (CVODE flag %d: %s)", flag, b->msg);
       return rl_sim_unstable(sim, 0, what, err);
     }
     CVodeGetCurrentTime(b->cv, &tcur);
+    /* a step CVODE accepted but whose state is not finite (a step it cannot
+       resolve, dt_max = 1e-310): refused, the solver restarted from the last
+       accepted state */
+    if (CVodeGetDky(b->cv, tcur, 0, b->ynew) || !finite_vector(b->ynew) ||
+        !finite_vector(b->yout)) {
+      realtype h = 0;
+      CVodeGetLastStep(b->cv, &h);
+      resume(b);
+      b->restart = 1;
+      if (b->p.dt_max > 0 && !(h > 1e3 * DBL_EPSILON * fmax(fabs(sim->t), b->p.dt_max)))
+        return rl_err_set(err, RL_EUNSTABLE, "run went unstable at step %ld (t = %.9g s): the "
+                          "BDF solver's state is not finite after a step of %.3g s: 'dt_max' = "
+                          "%g s is too small a step for it to resolve; raise 'dt_max'",
+                          sim->steps, sim->t, h, b->p.dt_max);
+      char what[200];
+      snprintf(what, sizeof what, "the BDF solver's state is not finite after a step of "
+               "%.3g s", h);
+      return rl_sim_unstable(sim, 0, what, err);
+    }
+    N_Vector y = b->y; /* ynew is the last accepted state now */
+    b->y = b->ynew;
+    b->ynew = y;
     if (after > before) b->t_prev = b->t_n;
     b->t_n = tcur;
-    CVodeGetDky(b->cv, tcur, 0, b->y);
     load(sim, N_VGetArrayPointer(b->yout));
     sim->t = tret;
     b->showing = tret != tcur;
