@@ -390,6 +390,44 @@ static void test_regime(void) {
   rl_rod_free(w);
 }
 
+/* With a motor-driven clamp the reactions' flow is a part too: the three
+   add up to u and w to rounding, and the reactions' part matters. */
+static void test_parts_with_clamp(void) {
+  rl_rod *rod = rl_rod_new_straight(20, 0.1, 0, NULL);
+  rl_rod_set_omega_const(rod, (double[3]){1, 0, 0.5}, NULL);
+  rl_loads *loads = rl_loads_new(rod, NULL);
+  rl_clamp c;
+  rl_clamp_init(&c, rod, 0);
+  c.motor = RL_MOTOR_RATE;
+  c.axis[2] = 1;
+  c.value = 1000;
+  rl_loads_clamp(loads, &c, NULL);
+  rl_sim_params p = {8.9e-8, 0.5, 1e-7};
+  rl_sim *sim = rl_sim_new(&p, &rod, 1, NULL);
+  rl_sim_set_loads(sim, loads, NULL);
+  rl_sim_step(sim, 50, NULL);
+  const size_t n = rl_sim_nodes(sim);
+  for (int sums = 0; sums < 2; sums++) {
+    rl_sim_set_sums(sim, sums ? RL_SUMS_REFERENCE : RL_SUMS_FAST);
+    const double *u = rl_sim_velocities(sim, NULL), *w = rl_sim_angular_velocities(sim, NULL);
+    rl_sim_parts pt;
+    CHECK(rl_sim_velocity_parts(sim, &pt, NULL) == RL_OK, "parts");
+    double eu = 0, ew = 0, umax = max_abs(u, 3 * n), wmax = max_abs(w, 3 * n);
+    for (size_t i = 0; i < 3 * n; i++) {
+      eu = fmax(eu, fabs(pt.u_force[i] + pt.u_torque[i] + pt.u_reaction[i] - u[i]));
+      ew = fmax(ew, fabs(pt.w_force[i] + pt.w_torque[i] + pt.w_reaction[i] - w[i]));
+    }
+    printf("clamped, %s sums: |u_force + u_torque + u_reaction - u| <= %.2e of |u|, w: %.2e\n",
+           sums ? "reference" : "fast", eu / umax, ew / wmax);
+    CHECK(eu <= 1e-12 * umax && ew <= 1e-12 * wmax, "parts add up with a clamp (%.3g, %.3g)",
+          eu / umax, ew / wmax);
+    CHECK(max_abs(pt.w_reaction, 3 * n) > 0.1 * wmax, "the reactions' part matters");
+  }
+  rl_sim_free(sim);
+  rl_loads_free(loads);
+  rl_rod_free(rod);
+}
+
 int main(void) {
   srand(7);
   test_variational_gradient();
@@ -397,6 +435,7 @@ int main(void) {
   test_eigenvalues();
   test_mobility();
   test_parts();
+  test_parts_with_clamp();
   test_units();
   test_regime();
   return check_report("test_physics");

@@ -569,6 +569,59 @@ static void test_null_err(void) {
   }
 }
 
+/* A motor and a load that change the loads they are part of. */
+static int clamping_motor(void *ctx, double t, double *value, rl_err *err) {
+  rl_loads *l = ctx;
+  rl_clamp c;
+  rl_clamp_init(&c, rl_loads_rod(l), 3);
+  *value = 1000;
+  return rl_loads_clamp(l, &c, err);
+}
+static int loading_load(void *ctx, size_t n, const double *x, double t, double *out,
+                        rl_err *err) {
+  rl_load ld = {RL_LOAD_FORCE, 2, {1e-3, 0, 0}, NULL, NULL};
+  return rl_loads_add(ctx, &ld, err);
+}
+
+/* Changing the loads inside their own evaluation is refused with a message
+   (it moved the arrays being read: a use after free under ASan); outside it
+   is as before. */
+static void test_loads_changed_in_callback(void) {
+  rl_rod *rod = rl_rod_new_straight(6, 0.1, 0, NULL);
+  rl_loads *loads = rl_loads_new(rod, NULL);
+  rl_sim_params p = {8.9e-8, 0.5, 1e-7};
+  rl_sim *sim = rl_sim_new(&p, &rod, 1, NULL);
+  rl_sim_set_loads(sim, loads, NULL);
+  rl_clamp c;
+  rl_clamp_init(&c, rod, 0);
+  c.motor = RL_MOTOR_RATE;
+  c.axis[2] = 1;
+  c.fn = clamping_motor;
+  c.ctx = loads;
+  CHECK(rl_loads_clamp(loads, &c, &last_err) == RL_OK, "a motor clamp: %s", last_err.msg);
+  int rc = rl_sim_step(sim, 2, &last_err);
+  CHECK(rc == RL_ECALLBACK && strstr(last_err.msg, "cannot clamp a node while the rod's loads "
+                                     "are being evaluated"), "rc %d: %s", rc, last_err.msg);
+  CHECK(rl_loads_nclamps(loads) == 1, "no clamp added: %zu", rl_loads_nclamps(loads));
+  rl_sim_free(sim);
+  rl_loads_free(loads);
+
+  loads = rl_loads_new(rod, NULL);
+  sim = rl_sim_new(&p, &rod, 1, NULL);
+  rl_sim_set_loads(sim, loads, NULL);
+  rl_load ld = {RL_LOAD_FORCE, 1, {0, 0, 0}, loading_load, loads};
+  rl_loads_add(loads, &ld, NULL);
+  rc = rl_sim_step(sim, 2, &last_err);
+  CHECK(rc == RL_ECALLBACK && strstr(last_err.msg, "cannot add a load while"), "rc %d: %s", rc,
+        last_err.msg);
+  CHECK(rl_loads_count(loads) == 1, "no load added: %zu", rl_loads_count(loads));
+  rl_load more = {RL_LOAD_FORCE, 2, {1e-3, 0, 0}, NULL, NULL};
+  CHECK(rl_loads_add(loads, &more, NULL) == RL_OK, "outside an evaluation a load is added");
+  rl_sim_free(sim);
+  rl_loads_free(loads);
+  rl_rod_free(rod);
+}
+
 int main(void) {
   test_two_nodes_by_hand();
   test_rodrigues();
@@ -585,5 +638,6 @@ int main(void) {
   test_infinite_positions();
   test_stable_runs_not_stopped();
   test_null_err();
+  test_loads_changed_in_callback();
   return check_report("test_sim");
 }

@@ -266,7 +266,8 @@ static void push_nodes(lua_State *L, rl_sim *sim, const double *v) {
 static const char *const flow_keys[] = {"parts", NULL};
 
 /* u (which = 0) or omega (which = 1) at the nodes; with { parts = true }
-   { force =, torque = }, the flow of the forces and of the torques alone. */
+   { force =, torque =, reaction = }, the flow of the forces, of the torques
+   and of the clamps' reactions alone. */
 static int push_flow(lua_State *L, const char *fn, int which) {
   lsim *s = check_lsim(L, 1);
   int parts = 0;
@@ -290,17 +291,19 @@ static int push_flow(lua_State *L, const char *fn, int which) {
     settle(L, s);
     return 1;
   }
-  lua_createtable(L, 0, 2);
+  lua_createtable(L, 0, 3);
   push_nodes(L, s->sim, v);
   lua_setfield(L, -2, "force");
   push_nodes(L, s->sim, which ? pt.w_torque : pt.u_torque);
   lua_setfield(L, -2, "torque");
+  push_nodes(L, s->sim, which ? pt.w_reaction : pt.u_reaction);
+  lua_setfield(L, -2, "reaction");
   settle(L, s);
   return 1;
 }
 
 /* sim:velocities([{ parts = true }]) -> u at each node: { {x,y,z}, ... }
-   for one rod, else one such table per rod; parts: { force =, torque = } */
+   for one rod, else one such table per rod; parts: { force =, torque =, reaction = } */
 static int s_velocities(lua_State *L) { return push_flow(L, "sim:velocities", 0); }
 
 /* sim:angular_velocities([{ parts = true }]) -> omega at each node, same shape */

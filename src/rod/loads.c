@@ -17,6 +17,7 @@ struct rl_loads {
   size_t nclamps;
   double *scratch; /* n xyz: one user function's output */
   unsigned long version;
+  int held;        /* evaluations under way (rl_loads_hold) */
 };
 
 rl_loads *rl_loads_new(rl_rod *rod, rl_err *err) {
@@ -48,10 +49,22 @@ const rl_clamp *rl_loads_clamp_get(const rl_loads *l, size_t i) {
   return i < l->nclamps ? &l->clamps[i] : NULL;
 }
 
+void rl_loads_hold(rl_loads *l) { l->held++; }
+void rl_loads_release(rl_loads *l) { l->held--; }
+
+/* RL_EINVAL while held: what would change the loads inside their own evaluation. */
+static int check_not_held(const rl_loads *l, const char *what, rl_err *err) {
+  if (!l->held) return RL_OK;
+  return rl_err_set(err, RL_EINVAL, "cannot %s while the rod's loads are being evaluated "
+                    "(inside a load, motor or Omega function)", what);
+}
+
 static int finite3(const double *v) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
 
 int rl_loads_add(rl_loads *l, const rl_load *load, rl_err *err) {
   size_t n = rl_rod_n(l->rod);
+  int rc = check_not_held(l, "add a load", err);
+  if (rc) return rc;
   if (load->node != RL_EVERY_NODE && load->node >= n)
     return rl_err_set(err, RL_EINVAL, "'node' must be in 1..%zu, got %zu", n, load->node + 1);
   if (!load->fn && !finite3(load->value))
@@ -119,6 +132,8 @@ static int frame_ok(const double *d) {
 
 int rl_loads_clamp(rl_loads *l, const rl_clamp *c, rl_err *err) {
   size_t n = rl_rod_n(l->rod);
+  int rc = check_not_held(l, "clamp a node", err);
+  if (rc) return rc;
   if (c->node >= n)
     return rl_err_set(err, RL_EINVAL, "'node' must be in 1..%zu, got %zu", n, c->node + 1);
   for (size_t i = 0; i < l->nclamps; i++)

@@ -85,6 +85,14 @@ void rl_clamp_init(rl_clamp *c, const rl_rod *rod, size_t node);
 int rl_loads_clamp(rl_loads *l, const rl_clamp *c, rl_err *err);
 size_t rl_loads_nclamps(const rl_loads *l);
 const rl_clamp *rl_loads_clamp_get(const rl_loads *l, size_t i);
+/*
+** While the loads are held (a sim evaluating them, when a load or motor
+** function may run), rl_loads_add and rl_loads_clamp refuse with a message:
+** they would move the arrays the evaluation is reading. Holds nest.
+*/
+void rl_loads_hold(rl_loads *l);
+void rl_loads_release(rl_loads *l);
+
 /* The motor's rate or torque at time t (0 without a motor). */
 int rl_clamp_motor_value(const rl_clamp *c, double t, double *value, rl_err *err);
 

@@ -287,7 +287,14 @@ static void compute_powers(rl_sim *sim) {
   p->dissipation = p->force_power + p->torque_power;
 }
 
-static int compute_forces(rl_sim *sim, double t, rl_err *err) {
+/* Every rod's loads held (rl_loads_hold) or released, around an evaluation
+   whose callbacks must not change them. */
+static void hold_loads(rl_sim *sim, int hold) {
+  for (size_t i = 0; i < sim->nrods; i++)
+    if (sim->loads[i]) (hold ? rl_loads_hold : rl_loads_release)(sim->loads[i]);
+}
+
+static int forces_held(rl_sim *sim, double t, rl_err *err) {
   if (forces_current(sim, t)) return RL_OK;
   sim->forces_valid = sim->flow_valid = sim->parts_valid = 0;
   for (size_t i = 0; i < sim->nrods; i++) {
@@ -305,6 +312,13 @@ static int compute_forces(rl_sim *sim, double t, rl_err *err) {
   return RL_OK;
 }
 
+static int compute_forces(rl_sim *sim, double t, rl_err *err) {
+  hold_loads(sim, 1);
+  int rc = forces_held(sim, t, err);
+  hold_loads(sim, 0);
+  return rc;
+}
+
 /* u and w at the nodes sim->x from the loads g, m, with the sim's sums. */
 static int stokes_sums(rl_sim *sim, const double *g, const double *m, double *u, double *w,
                        rl_err *err) {
@@ -319,8 +333,8 @@ static int stokes_sums(rl_sim *sim, const double *g, const double *m, double *u,
                         err);
 }
 
-static int compute_flow(rl_sim *sim, double t, rl_err *err) {
-  int rc = compute_forces(sim, t, err);
+static int flow_held(rl_sim *sim, double t, rl_err *err) {
+  int rc = forces_held(sim, t, err);
   if (rc || sim->flow_valid) return rc;
   for (size_t i = 0; i < sim->nrods; i++)
     memcpy(sim->x + 3 * sim->offset[i], rl_rod_positions(sim->rods[i]),
@@ -334,6 +348,13 @@ static int compute_flow(rl_sim *sim, double t, rl_err *err) {
   sim->stats.flow_evaluations++;
   sim->flow_valid = 1;
   return RL_OK;
+}
+
+static int compute_flow(rl_sim *sim, double t, rl_err *err) {
+  hold_loads(sim, 1);
+  int rc = flow_held(sim, t, err);
+  hold_loads(sim, 0);
+  return rc;
 }
 
 int rl_sim_eval(rl_sim *sim, double t, rl_err *err) { return compute_flow(sim, t, err); }
@@ -387,23 +408,39 @@ const double *rl_sim_torques(rl_sim *sim, rl_err *err) {
   return compute_forces(sim, sim->t, err) ? NULL : sim->m;
 }
 
-/* The flow is linear in (g, m): two more sums give the part of each. */
+/* The flow is linear in (g, m) and the reactions: a sum for each part (M16,
+   M17; the reactions' as their node loads, M40). */
 int rl_sim_velocity_parts(rl_sim *sim, rl_sim_parts *out, rl_err *err) {
   int rc = compute_flow(sim, sim->t, err);
   if (rc) return rc;
   const size_t v = 3 * sim->nodes;
-  if (!sim->parts && !(sim->parts = calloc(5 * v, sizeof *sim->parts)))
+  if (!sim->parts && !(sim->parts = calloc(9 * v, sizeof *sim->parts)))
     return rl_err_set(err, RL_ENOMEM, "no memory for the velocity parts of %zu nodes",
                       sim->nodes);
-  double *uf = sim->parts, *wf = uf + v, *ut = wf + v, *wt = ut + v, *zero = wt + v;
+  double *uf = sim->parts, *wf = uf + v, *ut = wf + v, *wt = ut + v, *ur = wt + v, *wr = ur + v;
+  double *zero = wr + v, *gr = zero + v, *mr = gr + v;
   if (!sim->parts_valid) {
     if ((rc = stokes_sums(sim, sim->g, zero, uf, wf, err)) ||
         (rc = stokes_sums(sim, zero, sim->m, ut, wt, err)))
       return rc;
     sim->stats.flow_evaluations += 2;
+    memset(ur, 0, v * sizeof *ur);
+    memset(wr, 0, v * sizeof *wr);
+    if (sim->nclamps) {
+      memset(gr, 0, v * sizeof *gr);
+      memset(mr, 0, v * sizeof *mr);
+      for (size_t q = 0; q < sim->nclamps; q++)
+        for (int c = 0; c < 3; c++) {
+          gr[3 * sim->clamps[q].flat + c] += sim->reactions[q].force[c];
+          mr[3 * sim->clamps[q].flat + c] += sim->reactions[q].torque[c];
+        }
+      if ((rc = stokes_sums(sim, gr, mr, ur, wr, err))) return rc;
+      sim->stats.flow_evaluations++;
+    }
     sim->parts_valid = 1;
   }
   out->u_force = uf, out->w_force = wf, out->u_torque = ut, out->w_torque = wt;
+  out->u_reaction = ur, out->w_reaction = wr;
   return RL_OK;
 }
 

@@ -206,12 +206,14 @@ rl_torque rl_sim_torque(const rl_sim *sim);
 const double *rl_sim_forces(rl_sim *sim, rl_err *err);
 const double *rl_sim_torques(rl_sim *sim, rl_err *err);
 
-/* u and w split by source: u = u_force + u_torque, where u_force is the flow
-   of the forces g alone (m = 0) and u_torque that of the torques m alone;
-   the same for w. Two more Stokes sums, cached with the flow. The clamps'
-   reactions are in neither part (with clamps the parts do not add up to u). */
+/* u and w split by source: u = u_force + u_torque + u_reaction, where
+   u_force is the flow of the forces g alone (m = 0), u_torque that of the
+   torques m alone and u_reaction that of the clamps' reactions (M40; zeros
+   without clamps); the same for w. The parts add up to u to rounding. Two
+   more Stokes sums (three with clamps), cached with the flow. */
 typedef struct rl_sim_parts {
   const double *u_force, *u_torque, *w_force, *w_torque;
+  const double *u_reaction, *w_reaction;
 } rl_sim_parts;
 int rl_sim_velocity_parts(rl_sim *sim, rl_sim_parts *parts, rl_err *err);
 

@@ -45,8 +45,9 @@ struct rl_sim {
   size_t nclamps;
   rl_sim_work work;             /* the powers of the current state, the work so far */
   /* docs/PHYSICS.md: what drives u */
-  double *parts;             /* 15 * nodes, once asked for: u and w of g alone, */
-  int parts_valid;           /* of m alone, and 3 * nodes zeros */
+  double *parts;             /* 27 * nodes, once asked for: u and w of g alone, of m */
+  int parts_valid;           /* alone, of the reactions, 3 * nodes zeros, the
+                                reactions as node loads g, m */
   /* the integrator that steps the sim, and its state */
   const rl_integrator_ops *integrator;
   void *istate;

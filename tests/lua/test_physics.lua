@@ -71,6 +71,18 @@ do
   T.check(du <= 1e-12 * maxabs3(u2) and dw <= 1e-12 * maxabs3(w2),
     string.format("clamped: flow at the nodes = their velocities (%.3g, %.3g)", du / maxabs3(u2), dw / maxabs3(w2)))
   T.close(wf2[1][3], 1000, 1e-9, "clamped: the flow turns node 1 at the motor's rate", true)
+  -- the parts with the reactions' flow add up to the total
+  for _, which in ipairs { "velocities", "angular_velocities" } do
+    local total, parts = s2[which](s2), s2[which](s2, { parts = true })
+    local worst = 0
+    for k = 1, #p2 do
+      for c = 1, 3 do
+        worst = math.max(worst, math.abs(parts.force[k][c] + parts.torque[k][c] + parts.reaction[k][c] - total[k][c]))
+      end
+    end
+    T.check(worst <= 1e-12 * maxabs3(total), string.format("clamped: %s parts add up (%.3g)", which, worst))
+    T.check(maxabs3(parts.reaction) > 0.1 * maxabs3(total), "clamped: the reactions' part matters")
+  end
   -- rodlab.stokes_at from the recorded loads gives the same flow
   local f2, re = s2:forces(), s2:reactions()[1]
   local g, m = {}, {}
@@ -224,5 +236,19 @@ err(function() s2:run { steps = 1, output = out, overwrite = true, record = { "v
 err(function() s2:run { steps = 1, output = out, overwrite = true, record = "parts" } end, "'record' must be a list")
 os.remove(out)
 os.remove(out .. ".xdmf")
+
+
+-- rod:clamp inside a motor function (or rod:load inside a load function)
+-- is refused: it would move the loads being evaluated (a use after free)
+do
+  local r = rodlab.rod { n = 8, ds = 0.1 }
+  r:clamp { node = 1, rotate = { axis = { 0, 0, 1 }, rate = function(t)
+    r:clamp { node = 5 }
+    return 1000
+  end } }
+  local s = rodlab.sim { rods = { r }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
+  err(function() s:step(1) end, "cannot clamp a node while the rod's loads are being evaluated")
+  T.check(#r:clamps() == 1 and s.steps == 0, "no clamp added, no step taken")
+end
 
 T.report()
