@@ -377,6 +377,17 @@ static void test_regime(void) {
   CHECK(rl_sim_regime(sim, collect, msgs) == 2 && strstr(msgs, "0.0001 times water") &&
         strstr(msgs, "default moduli"), "%s", msgs);
   rl_sim_free(sim);
+  /* water in Pa s typed into a thesis-units sim, and near it (a factor 2) */
+  for (double mu = 8.9e-4; mu < 2e-3; mu *= 2) {
+    rl_sim_params pw = {mu, 0.5, 1e-7};
+    sim = rl_sim_new(&pw, &t43, 1, NULL);
+    msgs[0] = 0;
+    CHECK(rl_sim_regime(sim, collect, msgs) == 1 &&
+          strstr(msgs, "is water's viscosity in 'pN-um-s' units (0.00089 pN s um^-2)") &&
+          strstr(msgs, "in the sim's units 'thesis' (8.9e-08 dag um^-1 s^-1)"), "mu %g: %s", mu,
+          msgs);
+    rl_sim_free(sim);
+  }
   rl_rod_free(t43);
   /* Sim 8: eps = 0.5 is the helix radius of (1.2245, 0.9745); Sim 1 (radius 1) is not warned */
   rl_rod *w = rl_rod_new_straight(100, 0.1, 0, NULL);

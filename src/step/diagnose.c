@@ -31,7 +31,18 @@ int rl_sim_regime(const rl_sim *sim, rl_warn_fn fn, void *ctx) {
   const rl_sim_params *p = &sim->p;
   int count = 0;
   double water = rl_units_water(sim->p.units);
-  if (p->mu < RL_REGIME_MU_LOW * water || p->mu > RL_REGIME_MU_HIGH * water)
+  rl_units other = RL_UNITS_COUNT; /* a system in which mu is water, the likeliest mistake */
+  for (int u = 0; u < RL_UNITS_COUNT; u++)
+    if (u != (int)sim->p.units && fabs(log(p->mu / rl_units_water(u))) < log(RL_REGIME_MU_WATER))
+      other = u;
+  if (other != RL_UNITS_COUNT && fabs(log(p->mu / water)) >= log(RL_REGIME_MU_WATER))
+    count += warn(fn, ctx, "mu = %g is water's viscosity in '%s' units (%g %s), %.3g times water "
+                  "in the sim's units '%s' (%g %s): a number meant for the other units? "
+                  "(docs/PHYSICS.md, \"Units\")", p->mu, rl_units_name(other),
+                  rl_units_water(other), rl_units_label(other, RL_Q_VISCOSITY), p->mu / water,
+                  rl_units_name(sim->p.units), water,
+                  rl_units_label(sim->p.units, RL_Q_VISCOSITY));
+  else if (p->mu < RL_REGIME_MU_LOW * water || p->mu > RL_REGIME_MU_HIGH * water)
     count += warn(fn, ctx, "mu = %g is %.3g times water's viscosity (%g %s) in the sim's units "
                   "'%s': a number meant for other units? (docs/PHYSICS.md, \"Units\")", p->mu,
                   p->mu / water, water, rl_units_label(sim->p.units, RL_Q_VISCOSITY),

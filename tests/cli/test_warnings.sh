@@ -32,6 +32,17 @@ check "sim:warnings() lists it" has out "warnings: 1"
 check "warnings = false silences stderr" test ! -s "$tmp/err"
 check "sim:warnings() still lists it" has out "warnings: 1"
 
+cat > pas.lua <<'LUA'
+local rod = rodlab.rod{ n = 100, ds = 0.1 }
+rod:intrinsic{ 1, 0, math.pi / 2 }
+local sim = rodlab.sim{ rods = { rod }, mu = 8.9e-4, eps = 0.5, dt = 1e-7 }
+print("warnings: " .. #sim:warnings())
+LUA
+"$rodlab" run pas.lua >"$tmp/out" 2>"$tmp/err"
+check "water in Pa s in a thesis-units sim warns" has err "pas.lua:3: rodlab.sim: mu = 0.00089 is water's viscosity in 'pN-um-s' units"
+check "the warning names the sim's units and their water" has err "in the sim's units 'thesis' (8.9e-08 dag um^-1 s^-1)"
+check "sim:warnings() lists it" has out "warnings: 1"
+
 "$rodlab" run relax.lua >"$tmp/out" 2>"$tmp/err"
 check "the Table 4.3 case is quiet" test ! -s "$tmp/err"
 check "and has no warning" has out "warnings: 0"
