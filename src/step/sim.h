@@ -206,12 +206,14 @@ rl_torque rl_sim_torque(const rl_sim *sim);
 const double *rl_sim_forces(rl_sim *sim, rl_err *err);
 const double *rl_sim_torques(rl_sim *sim, rl_err *err);
 
-/* u and w split by source: u = u_force + u_torque, where u_force is the flow
-   of the forces g alone (m = 0) and u_torque that of the torques m alone;
-   the same for w. Two more Stokes sums, cached with the flow. The clamps'
-   reactions are in neither part (with clamps the parts do not add up to u). */
+/* u and w split by source: u = u_force + u_torque + u_reaction, where
+   u_force is the flow of the forces g alone (m = 0), u_torque that of the
+   torques m alone and u_reaction that of the clamps' reactions (M40; zeros
+   without clamps); the same for w. The parts add up to u to rounding. Two
+   more Stokes sums (three with clamps), cached with the flow. */
 typedef struct rl_sim_parts {
   const double *u_force, *u_torque, *w_force, *w_torque;
+  const double *u_reaction, *w_reaction;
 } rl_sim_parts;
 int rl_sim_velocity_parts(rl_sim *sim, rl_sim_parts *parts, rl_err *err);
 
@@ -233,8 +235,9 @@ int rl_sim_flow_at(rl_sim *sim, size_t n, const double *points, double *u, doubl
 ** Euler bound below, nearly immobile sub-eps modes above, condition number
 ** about 4.4 exp(pi eps/ds)); for a wave Omega, eps above RL_REGIME_EPS_RADIUS
 ** times the radius of the helix it drives (the swimming speed follows eps);
-** mu far from water in the sim's units, and Table 4.2's default moduli
-** outside the thesis' units.
+** mu far from water in the sim's units or within RL_REGIME_MU_WATER of
+** water in another unit system (8.9e-4, Pa s, in a thesis-units sim), and
+** Table 4.2's default moduli outside the thesis' units.
 ** Calls fn with one message per finding (each names the doc section and the
 ** figure); returns how many. fn may be NULL (count only).
 */
@@ -244,6 +247,7 @@ int rl_sim_flow_at(rl_sim *sim, size_t n, const double *points, double *u, doubl
 #define RL_REGIME_EPS_RADIUS 0.5
 #define RL_REGIME_MU_LOW 1e-2
 #define RL_REGIME_MU_HIGH 1e5
+#define RL_REGIME_MU_WATER 3.0
 typedef void (*rl_warn_fn)(void *ctx, const char *msg);
 int rl_sim_regime(const rl_sim *sim, rl_warn_fn fn, void *ctx);
 
