@@ -1,0 +1,91 @@
+/*
+** The writer's lock and the files it puts into place (h5lock.h). The lock
+** is an open file description lock (F_OFD_SETLK): HDF5 closing its own
+** descriptors of the file does not release it, as it would a POSIX lock.
+** It is taken before HDF5 touches the file.
+*/
+#define _GNU_SOURCE /* F_OFD_SETLK, renameat2 */
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "io/h5lock.h"
+
+/* A writer locks byte 0 of the file, and byte PID_AT + its pid, which another
+   process finds with F_OFD_GETLK: an open file description lock has no pid. */
+#define PID_AT ((off_t)1 << 40)
+
+static int lock_byte(int fd, off_t at) {
+  struct flock fl;
+  memset(&fl, 0, sizeof fl);
+  fl.l_type = F_WRLCK;
+  fl.l_whence = SEEK_SET;
+  fl.l_start = at;
+  fl.l_len = 1;
+  return fcntl(fd, F_OFD_SETLK, &fl);
+}
+
+int h5_lock_path(const char *path, int create, int *fd, long *holder) {
+  for (;;) {
+    int d = open(path, O_RDWR | O_CLOEXEC | (create ? O_CREAT : 0), 0666);
+    if (d < 0) return -1;
+    if (lock_byte(d, 0) < 0) {
+      int e = errno;
+      if (e == EAGAIN || e == EACCES) {
+        struct flock q;
+        memset(&q, 0, sizeof q);
+        q.l_type = F_WRLCK;
+        q.l_whence = SEEK_SET;
+        q.l_start = PID_AT; /* l_len 0: to the end, and beyond */
+        *holder = fcntl(d, F_OFD_GETLK, &q) == 0 && q.l_type != F_UNLCK
+                      ? (long)(q.l_start - PID_AT) : 0;
+        close(d);
+        return 1;
+      }
+      close(d);
+      errno = e;
+      return -1;
+    }
+    lock_byte(d, PID_AT + getpid()); /* only names the holder */
+    struct stat a, b;
+    if (fstat(d, &a) == 0 && stat(path, &b) == 0 && a.st_dev == b.st_dev &&
+        a.st_ino == b.st_ino) {
+      *fd = d;
+      return 0;
+    }
+    close(d); /* renamed or removed before we had it: lock what path names now */
+  }
+}
+
+int h5_refuse_held(rl_err *err, const char *path, const char *what, long holder) {
+  if (holder > 0)
+    return rl_err_set(err, RL_EIO, "output file '%s' is being %s by another run (pid %ld); "
+                      "it is left alone", path, what, holder);
+  return rl_err_set(err, RL_EIO, "output file '%s' is being %s by another run; it is left "
+                    "alone", path, what);
+}
+
+int h5_publish(const char *from, const char *to, int noreplace) {
+  if (noreplace) {
+    if (renameat2(AT_FDCWD, from, AT_FDCWD, to, RENAME_NOREPLACE) == 0) return 0;
+    if (errno != EINVAL && errno != ENOSYS) return -1;
+    if (access(to, F_OK) == 0) { /* no RENAME_NOREPLACE here: the check we can make */
+      errno = EEXIST;
+      return -1;
+    }
+  }
+  return rename(from, to);
+}
+
+char *h5_with_suffix(const char *path, size_t keep, const char *suffix) {
+  char *s = malloc(keep + strlen(suffix) + 1);
+  if (s) {
+    memcpy(s, path, keep);
+    strcpy(s + keep, suffix);
+  }
+  return s;
+}

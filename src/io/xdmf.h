@@ -1,0 +1,26 @@
+/*
+** The ParaView sidecar of an output file (internal to src/io): an XDMF 3
+** description of the records in the .h5, which ParaView opens directly.
+*/
+#ifndef RL_XDMF_H
+#define RL_XDMF_H
+
+#include <stddef.h>
+
+#include "util/err.h"
+
+/* What the sidecar describes: the records of the file at path. */
+typedef struct h5_xdmf {
+  const char *path;     /* the .h5 */
+  long records;
+  const double *times;  /* of each record */
+  size_t nrods;
+  const size_t *n;      /* nodes of each rod */
+} h5_xdmf;
+
+/* path with a trailing .h5 replaced by .xdmf, else .xdmf appended (malloc'd). */
+char *h5_xdmf_path(const char *path);
+/* Write the sidecar (whole, or not at all): RL_OK or an rl_err code. */
+int h5_xdmf_write(const h5_xdmf *x, rl_err *err);
+
+#endif
