@@ -316,7 +316,170 @@ static void test_changes(void) {
   run_free(&r);
 }
 
+/* A free straight rod in a sim of p; clamped at node `clamp` (from 1; 0: none). */
+static void sim_of(run *r, const rl_sim_params *p, size_t clamp, rl_loads **loads) {
+  r->rod = rl_rod_new_straight(N, 0.1, 0.01, NULL);
+  r->sim = rl_sim_new(p, &r->rod, 1, NULL);
+  *loads = NULL;
+  if (clamp) {
+    rl_clamp c;
+    *loads = rl_loads_new(r->rod, NULL);
+    rl_clamp_init(&c, r->rod, clamp - 1);
+    rl_loads_clamp(*loads, &c, NULL);
+    rl_sim_set_loads(r->sim, *loads, NULL);
+  }
+  CHECK(r->sim != NULL, "sim_of");
+}
+
+/* Write 10 steps to path (mode), with the record flags `record`. */
+static int write_steps(run *r, const char *path, rl_h5_mode mode, unsigned record, rl_err *err) {
+  rl_h5_meta meta = {0};
+  meta.record = record;
+  rl_h5 *h = rl_h5_create(path, mode, r->sim, &meta, err);
+  if (!h) return err->code;
+  rl_sink sink = rl_h5_sink(h);
+  rl_run_opts o;
+  rl_run_opts_init(&o);
+  o.steps = 10;
+  o.sink = &sink;
+  o.every = 5;
+  return rl_run(r->sim, &o, NULL, err);
+}
+
+/*
+** A continued file must be continued by the sim it was written for: append
+** and restore refuse the same differences (one check), each named, all in
+** one message.
+*/
+static void test_identity(void) {
+  const char *path = "test_restart_identity.h5";
+  const rl_sim_params euler = {8.9e-8, 0.5, DT};
+  rl_err err;
+  run a;
+  rl_loads *la, *lb;
+  sim_of(&a, &euler, 0, &la);
+  CHECK(write_steps(&a, path, RL_H5_OVERWRITE, 0, &err) == RL_OK, "%s", err.msg);
+  static const struct {
+    const char *what, *expect;
+  } cases[] = {
+    {"bdf", "method = \"euler\" in the file, \"bdf\" in the sim"},
+    {"torque", "torque = \"thesis\" in the file, \"variational\" in the sim"},
+    {"units", "units = \"thesis\" in the file, \"pN-um-s\" in the sim"},
+    {"contact", "contact_distance = 0 in the file, 0.20000000000000001 in the sim"},
+    {"clamp", "0 clamp(s) in the file, 1 in the sim"},
+    {"record", "the file records neither parts nor forces, the run asks for { \"forces\" }"},
+  };
+  for (size_t c = 0; c < sizeof cases / sizeof *cases; c++) {
+    rl_sim_params p = euler;
+    const char *w = cases[c].what;
+    if (strcmp(w, "bdf") == 0) p.method = RL_BDF, p.dt = 0;
+    if (strcmp(w, "torque") == 0) p.torque = RL_TORQUE_VARIATIONAL;
+    if (strcmp(w, "units") == 0) p.units = RL_UNITS_PN;
+    if (strcmp(w, "contact") == 0) p.contact.distance = 0.2, p.contact.stiffness = 1;
+    run b;
+    sim_of(&b, &p, strcmp(w, "clamp") == 0, &lb);
+    const unsigned record = strcmp(w, "record") == 0 ? RL_H5_FORCES : 0;
+    rl_h5_meta meta = {0};
+    meta.record = record;
+    CHECK(rl_h5_create(path, RL_H5_APPEND, b.sim, &meta, &err) == NULL &&
+          err.code == RL_EINVAL && strstr(err.msg, cases[c].expect),
+          "append refuses %s: %s", w, err.msg);
+    if (record == 0)
+      CHECK(rl_h5_restore(b.sim, path, -1, NULL, &err) == RL_EINVAL &&
+            strstr(err.msg, cases[c].expect), "restore refuses %s: %s", w, err.msg);
+    rl_sim_free(b.sim);
+    rl_loads_free(lb);
+    rl_rod_free(b.rod);
+  }
+  /* every difference at once, in one message */
+  rl_sim_params p = euler;
+  p.method = RL_BDF, p.dt = 0, p.torque = RL_TORQUE_VARIATIONAL, p.units = RL_UNITS_PN;
+  p.contact.distance = 0.2, p.contact.stiffness = 1;
+  run b;
+  sim_of(&b, &p, 2, &lb);
+  CHECK(rl_h5_create(path, RL_H5_APPEND, b.sim, NULL, &err) == NULL, "append refuses all");
+  char append_msg[sizeof err.msg];
+  strcpy(append_msg, err.msg);
+  CHECK(rl_h5_restore(b.sim, path, -1, NULL, &err) == RL_EINVAL, "restore refuses all");
+  for (size_t c = 0; c + 1 < sizeof cases / sizeof *cases; c++) {
+    CHECK(strstr(append_msg, cases[c].expect), "append's message names %s: %s", cases[c].what,
+          append_msg);
+    CHECK(strstr(err.msg, cases[c].expect), "restore's message names %s: %s", cases[c].what,
+          err.msg);
+  }
+  CHECK(strstr(err.msg, "dt = 9.9999999999999995e-08 in the file, 0 in the sim") &&
+        strstr(err.msg, "the sim has loads, clamps or contact, the file has no /work"),
+        "and dt, /work: %s", err.msg);
+  rl_sim_free(b.sim);
+  rl_loads_free(lb);
+  rl_rod_free(b.rod);
+
+  /* a clamped file: appending without its clamps (or at other nodes) is refused */
+  rl_sim_free(a.sim);
+  rl_rod_free(a.rod);
+  sim_of(&a, &euler, 1, &la);
+  CHECK(write_steps(&a, path, RL_H5_OVERWRITE, RL_H5_PARTS, &err) == RL_OK, "%s", err.msg);
+  sim_of(&b, &euler, 3, &lb);
+  {
+    rl_h5_meta meta = {0};
+    meta.record = RL_H5_PARTS;
+    CHECK(rl_h5_create(path, RL_H5_APPEND, b.sim, &meta, &err) == NULL &&
+          strstr(err.msg, "clamp 1: rod 1 node 1 in the file, rod 1 node 3 in the sim"),
+          "another clamped node: %s", err.msg);
+  }
+  rl_sim_free(b.sim);
+  rl_loads_free(lb);
+  rl_rod_free(b.rod);
+  sim_of(&b, &euler, 0, &lb);
+  CHECK(rl_h5_create(path, RL_H5_APPEND, b.sim, NULL, &err) == NULL &&
+        strstr(err.msg, "1 clamp(s) in the file, 0 in the sim") &&
+        strstr(err.msg, "the file has /work") &&
+        strstr(err.msg, "the file records { \"parts\" }, the run asks for neither"),
+        "without the file's clamps and record: %s", err.msg);
+  rl_sim_free(b.sim);
+  rl_rod_free(b.rod);
+  rl_sim_free(a.sim);
+  rl_loads_free(la);
+  rl_rod_free(a.rod);
+}
+
+/* A bdf file continued with other per-run settings: each /runs/K has its own. */
+static void test_run_settings(void) {
+  const char *path = "test_restart_rtol.h5";
+  rl_sim_params p = {8.9e-8, 0.5, 0, RL_BDF};
+  rl_err err;
+  rl_loads *l;
+  run a;
+  sim_of(&a, &p, 0, &l);
+  CHECK(write_steps(&a, path, RL_H5_OVERWRITE, 0, &err) == RL_OK, "%s", err.msg);
+  p.rtol = 1e-2, p.max_order = 2, p.linsol = RL_LINSOL_DENSE;
+  run b;
+  sim_of(&b, &p, 0, &l);
+  rl_sim_set_threads(b.sim, 1, NULL);
+  CHECK(rl_h5_restore(b.sim, path, -1, NULL, &err) == RL_OK, "%s", err.msg);
+  CHECK(write_steps(&b, path, RL_H5_APPEND, 0, &err) == RL_OK, "%s", err.msg);
+  rl_h5file *f = rl_h5file_open(path, &err);
+  double v[2] = {0, 0};
+  char s[16] = "";
+  CHECK(f && rl_h5file_attr_numbers(f, "/runs/2", "rtol", v, 1, &err) == 0 && v[0] == 1e-2,
+        "/runs/2 has rtol 1e-2: %g", v[0]);
+  CHECK(f && rl_h5file_attr_numbers(f, "/runs/1", "rtol", v + 1, 1, &err) == 0 && v[1] == 1e-6,
+        "/runs/1 has rtol 1e-6: %g", v[1]);
+  CHECK(f && rl_h5file_attr_numbers(f, "/runs/2", "max_order", v, 1, &err) == 0 && v[0] == 2 &&
+        rl_h5file_attr_numbers(f, "/runs/2", "threads", v, 1, &err) == 0 && v[0] == 1 &&
+        rl_h5file_attr_string(f, "/runs/2", "linsol", s, sizeof s, &err) == 0 &&
+        strcmp(s, "dense") == 0, "/runs/2's max_order, threads, linsol: %s", err.msg);
+  CHECK(f && rl_h5file_attr_numbers(f, "/runs/2", "atol", v, 1, &err) == 0 &&
+        rl_h5file_attr_numbers(f, "/runs/2", "dt_max", v, 1, &err) == 0 &&
+        rl_h5file_attr_numbers(f, "/runs/2", "dt_init", v, 1, &err) == 0, "atol, dt_max, dt_init");
+  rl_h5file_close(f);
+  run_free(&a);
+  run_free(&b);
+}
+
 int main(void) {
+  test_identity();
+  test_run_settings();
   test_continue();
   test_restore_refusals();
   test_changes();

@@ -451,9 +451,7 @@ static int open_rod(rl_h5 *h, size_t i, rl_sim *sim, rl_err *err) {
   char name[32];
   snprintf(name, sizeof name, "rod%zu", i + 1);
   hid_t g = H5Gopen2(h->file, name, H5P_DEFAULT);
-  double n = 0;
-  if (g < 0 || h5_attr_read(g, "n", &n, 1) < 0 ||
-      (r->positions = H5Dopen2(g, "positions", H5P_DEFAULT)) < 0 ||
+  if (g < 0 || (r->positions = H5Dopen2(g, "positions", H5P_DEFAULT)) < 0 ||
       (r->frames = H5Dopen2(g, "frames", H5P_DEFAULT)) < 0 ||
       (r->velocities = H5Dopen2(g, "velocities", H5P_DEFAULT)) < 0 ||
       (r->segment_energy = H5Dopen2(g, "segment_energy", H5P_DEFAULT)) < 0 ||
@@ -462,9 +460,6 @@ static int open_rod(rl_h5 *h, size_t i, rl_sim *sim, rl_err *err) {
     return rl_h5_fail(err, NULL, "'%s' is not a rodlab output file with a /%s", h->path, name);
   }
   H5Gclose(g);
-  if (n != (double)r->n)
-    return rl_err_set(err, RL_EINVAL, "'%s' holds rod %zu with n = %.0f; the sim's has "
-                      "n = %zu", h->path, i + 1, n, r->n), -1;
   long row, t0;
   if (h5_changes_scan(r->log.ch, LLONG_MAX, &r->log.changes, &row, &t0) < 0 ||
       h5_changes_read(r->log.ch, row, t0, &r->log.last) < 0)
@@ -490,15 +485,11 @@ static int open_existing(rl_h5 *h, rl_sim *sim, const rl_h5_meta *meta, rl_err *
      data it wrote: new objects would be placed over them (h5clear -i) */
   if (H5Fincrement_filesize(h->file, 0) < 0)
     return rl_h5_fail(err, NULL, "cannot open '%s' to continue it", path);
-  rl_sim_params p = rl_sim_params_get(sim);
-  double fp[4];
-  if (h5_attr_read(h->file, "nrods", &fp[0], 1) < 0 || h5_attr_read(h->file, "mu", &fp[1], 1) < 0 ||
-      h5_attr_read(h->file, "eps", &fp[2], 1) < 0 || h5_attr_read(h->file, "dt", &fp[3], 1) < 0)
+  char diff[900] = "";
+  if (h5_identity_differ(h->file, sim, (int)h->more, diff, sizeof diff) < 0)
     return rl_err_set(err, RL_EIO, "'%s' is not a rodlab output file", path), -1;
-  if (fp[0] != (double)h->nrods || fp[1] != p.mu || fp[2] != p.eps || fp[3] != p.dt)
-    return rl_err_set(err, RL_EINVAL, "'%s' was written for %.0f rods, mu = %.17g, eps = "
-                      "%.17g, dt = %.17g; the sim has %zu, %.17g, %.17g, %.17g", path, fp[0],
-                      fp[1], fp[2], fp[3], h->nrods, p.mu, p.eps, p.dt), -1;
+  if (diff[0])
+    return rl_err_set(err, RL_EINVAL, "cannot continue '%s' with this sim: %s", path, diff), -1;
   if ((h->time = H5Dopen2(h->file, "time", H5P_DEFAULT)) < 0 ||
       (h->step = H5Dopen2(h->file, "step", H5P_DEFAULT)) < 0 ||
       h5_energy_open(h->file, "energy", h->energy) < 0)

@@ -6,12 +6,14 @@
 ** /time (h5out.c).
 */
 #include <math.h>
+#include <stddef.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "io/h5params.h"
+#include "step/params.h"
 #include "version.h"
 
 #define CHANGE_ROWS 16 /* per chunk of the parameter log: changes are rare */
@@ -215,24 +217,64 @@ int h5_changes_open(hid_t rod_group, hid_t ch[NCH]) {
 
 /* ---------- what ran ---------- */
 
+/*
+** The sim's settings come from the parameter tables (step/params.h), one
+** attribute per entry: the sim's own by their keys, contact's as
+** contact_KEY. File-scope entries are the file's identity, at the root;
+** run-scope entries (those of the sim's method, and the thread count) are
+** each run's, in /runs/K, and the first run's also at the root.
+*/
+static const struct {
+  const rl_param_set *set;
+  size_t offset; /* of the set's struct in rl_sim_params */
+  const char *prefix;
+} param_sets[] = {
+  {&rl_sim_param_set, 0, ""},
+  {&rl_contact_param_set, offsetof(rl_sim_params, contact), "contact_"},
+};
+#define NSETS (sizeof param_sets / sizeof *param_sets)
+
+static void param_attr_name(char *buf, size_t len, size_t set, const rl_param *e) {
+  snprintf(buf, len, "%s%s", param_sets[set].prefix, e->key);
+}
+
+/* The value of e as its attribute holds it, in text: "\"bdf\"", "5", %.17g. */
+static void param_text(char *buf, size_t len, const rl_param *e, double v) {
+  if (e->type == RL_PT_NAME) snprintf(buf, len, "\"%s\"", rl_param_name_of(e, (int)v));
+  else if (e->type == RL_PT_INTEGER) snprintf(buf, len, "%.0f", v);
+  else snprintf(buf, len, "%.17g", v);
+}
+
+static int settings_write(hid_t obj, const rl_sim *sim, rl_param_scope scope) {
+  const rl_sim_params p = rl_sim_params_get(sim);
+  for (size_t k = 0; k < NSETS; k++) {
+    const rl_param_set *set = param_sets[k].set;
+    const void *values = (const char *)&p + param_sets[k].offset;
+    for (size_t i = 0; i < set->n; i++) {
+      const rl_param *e = &set->params[i];
+      /* the file's entries all (dt is 0 in a bdf file), the run's of its method */
+      if (e->scope != scope || (scope == RL_SCOPE_RUN && !rl_param_applies(e, p.method)))
+        continue;
+      char name[64];
+      param_attr_name(name, sizeof name, k, e);
+      const double v = rl_param_get(e, values);
+      int rc = e->type == RL_PT_NUMBER    ? h5_attr_double(obj, name, v)
+               : e->type == RL_PT_INTEGER ? h5_attr_long(obj, name, (long long)v)
+                                          : h5_attr_string(obj, name, rl_param_name_of(e, (int)v));
+      if (rc < 0) return -1;
+    }
+  }
+  return scope == RL_SCOPE_RUN ? h5_attr_long(obj, "threads", rl_sim_threads(sim)) : 0;
+}
+
 int h5_write_sim_attrs(hid_t file, rl_sim *sim, const rl_h5_meta *meta) {
-  rl_sim_params p = rl_sim_params_get(sim);
   rl_units u = rl_sim_units(sim);
   char created[32];
   h5_now_utc(created);
-  if (p.method == RL_BDF &&
-      (h5_attr_double(file, "rtol", p.rtol) < 0 || h5_attr_double(file, "atol", p.atol) < 0 ||
-       h5_attr_double(file, "dt_max", p.dt_max) < 0 || h5_attr_double(file, "dt_init", p.dt_init) < 0 ||
-       h5_attr_long(file, "max_order", p.max_order) < 0))
-    return -1;
-  return h5_attr_double(file, "mu", p.mu) < 0 || h5_attr_double(file, "eps", p.eps) < 0 ||
-         h5_attr_double(file, "dt", p.dt) < 0 ||
+  return settings_write(file, sim, RL_SCOPE_FILE) < 0 ||
+         settings_write(file, sim, RL_SCOPE_RUN) < 0 ||
          h5_attr_long(file, "nrods", (long long)rl_sim_nrods(sim)) < 0 ||
-         h5_attr_string(file, "method", rl_method_name(p.method)) < 0 ||
-         h5_attr_string(file, "units", rl_units_name(u)) < 0 ||
          h5_attr_string(file, "units_description", rl_units_description(u)) < 0 ||
-         h5_attr_string(file, "torque", rl_sim_torque(sim) == RL_TORQUE_VARIATIONAL
-                                         ? "variational" : "thesis") < 0 ||
          h5_attr_string(file, "mu_units", rl_units_label(u, RL_Q_VISCOSITY)) < 0 ||
          h5_attr_string(file, "eps_units", "um") < 0 ||
          h5_attr_string(file, "dt_units", "s") < 0 ||
@@ -298,7 +340,7 @@ hid_t h5_write_run(hid_t file, long k, rl_sim *sim, const rl_h5_meta *meta, rl_h
          h5_attr_string(run, "scenario_path", meta->scenario_path) < 0 ||
          h5_attr_string(run, "scenario_source", meta->scenario_source) < 0 ||
          h5_end_attrs(run, "running", rl_sim_steps(sim), -1, &(rl_sim_stats){0}) < 0 ||
-         write_settings(run, meta) < 0) {
+         write_settings(run, meta) < 0 || settings_write(run, sim, RL_SCOPE_RUN) < 0) {
     H5Gclose(run);
     return -1;
   }
@@ -443,4 +485,123 @@ void h5_params_differ(char *buf, size_t len, size_t i, const rod_params *a,
     h5_differ(buf, len, "rod %zu: %zu tether(s) in the file (from step %lld), %zu in the sim, "
            "or their nodes, stiffnesses or anchors h5_differ", i + 1, a->ntethers, from,
            b->ntethers);
+}
+
+/* The file's value of settings entry e against the sim's v. */
+static void setting_differ(char *buf, size_t len, hid_t file, const char *name,
+                           const rl_param *e, double v) {
+  char mine[64], theirs[80];
+  double x;
+  param_text(mine, sizeof mine, e, v);
+  if (e->type == RL_PT_NAME) {
+    char s[64];
+    int value = -1;
+    if (h5_attr_read_string(file, name, s, sizeof s) < 0) {
+      h5_differ(buf, len, "the file does not record '%s' (the sim has %s)", name, mine);
+      return;
+    }
+    if (rl_param_lookup_name(e, s, &value, NULL) == RL_OK && value == (int)v) return;
+    snprintf(theirs, sizeof theirs, "\"%s\"", s);
+  } else {
+    if (h5_attr_read(file, name, &x, 1) < 0) {
+      h5_differ(buf, len, "the file does not record '%s' (the sim has %s)", name, mine);
+      return;
+    }
+    if (x == v) return;
+    param_text(theirs, sizeof theirs, e, x);
+  }
+  h5_differ(buf, len, "%s = %s in the file, %s in the sim", name, theirs, mine);
+}
+
+/* The clamps: their count, and each one's rod and node (from 1). */
+static void clamps_differ(char *buf, size_t len, hid_t file, const rl_sim *sim) {
+  const size_t K = rl_sim_nclamps(sim);
+  long fk = 0;
+  long long *ids = NULL;
+  if (H5Lexists(file, "reactions", H5P_DEFAULT) > 0) {
+    hid_t g = H5Gopen2(file, "reactions", H5P_DEFAULT);
+    fk = g >= 0 ? h5_attr_len(g, "rod") : -1;
+    ids = fk > 0 && h5_attr_len(g, "node") == fk && (size_t)fk < RL_ROD_NMAX
+              ? malloc(2 * (size_t)fk * sizeof *ids) : NULL;
+    double *v = ids ? malloc(2 * (size_t)fk * sizeof *v) : NULL;
+    if (v && h5_attr_read(g, "rod", v, fk) == 0 && h5_attr_read(g, "node", v + fk, fk) == 0)
+      for (long i = 0; i < 2 * fk; i++) ids[i] = (long long)v[i];
+    else if (fk > 0) fk = -1;
+    free(v);
+    if (g >= 0) H5Gclose(g);
+  }
+  if (fk < 0) {
+    h5_differ(buf, len, "the file's /reactions does not say which nodes are clamped");
+  } else if ((size_t)fk != K) {
+    h5_differ(buf, len, "%ld clamp(s) in the file, %zu in the sim", fk, K);
+  } else {
+    for (size_t i = 0, k = 0; i < rl_sim_nrods(sim); i++) {
+      const rl_loads *l = rl_sim_loads(sim, i);
+      for (size_t j = 0; l && j < rl_loads_nclamps(l); j++, k++) {
+        const long long rod = (long long)i + 1, node = (long long)rl_loads_clamp_get(l, j)->node + 1;
+        if (ids[k] != rod || ids[fk + k] != node)
+          h5_differ(buf, len, "clamp %zu: rod %lld node %lld in the file, rod %lld node %lld "
+                    "in the sim", k + 1, ids[k], ids[fk + k], rod, node);
+      }
+    }
+  }
+  free(ids);
+}
+
+static const char *record_text(int parts, int forces) {
+  return parts && forces ? "{ \"parts\", \"forces\" }"
+         : parts         ? "{ \"parts\" }"
+         : forces        ? "{ \"forces\" }"
+                         : "neither parts nor forces";
+}
+
+static int has(hid_t file, const char *group, const char *name) {
+  char path[64];
+  snprintf(path, sizeof path, "%s/%s", group, name);
+  return H5Lexists(file, group, H5P_DEFAULT) > 0 && H5Lexists(file, path, H5P_DEFAULT) > 0;
+}
+
+int h5_identity_differ(hid_t file, rl_sim *sim, int record, char *buf, size_t len) {
+  const size_t nr = rl_sim_nrods(sim);
+  double fn;
+  if (h5_attr_read(file, "nrods", &fn, 1) < 0) return -1;
+  if (fn != (double)nr) h5_differ(buf, len, "%.0f rods in the file, %zu in the sim", fn, nr);
+  const rl_sim_params p = rl_sim_params_get(sim);
+  for (size_t k = 0; k < NSETS; k++) {
+    const rl_param_set *set = param_sets[k].set;
+    const void *values = (const char *)&p + param_sets[k].offset;
+    for (size_t i = 0; i < set->n; i++) {
+      const rl_param *e = &set->params[i];
+      char name[64];
+      if (e->scope != RL_SCOPE_FILE) continue;
+      param_attr_name(name, sizeof name, k, e);
+      setting_differ(buf, len, file, name, e, rl_param_get(e, values));
+    }
+  }
+  for (size_t i = 0; i < nr && fn == (double)nr; i++) {
+    const rl_rod *rod = rl_sim_rod(sim, i);
+    char name[32];
+    double n = -1, ds = -1;
+    snprintf(name, sizeof name, "rod%zu", i + 1);
+    hid_t g = H5Lexists(file, name, H5P_DEFAULT) > 0 ? H5Gopen2(file, name, H5P_DEFAULT) : -1;
+    if (g < 0 || h5_attr_read(g, "n", &n, 1) < 0 || h5_attr_read(g, "ds", &ds, 1) < 0)
+      h5_differ(buf, len, "the file has no /%s with its n and ds", name);
+    else if (n != (double)rl_rod_n(rod) || ds != rl_rod_ds(rod))
+      h5_differ(buf, len, "rod %zu: n = %.0f, ds = %.17g in the file; n = %zu, ds = %.17g in "
+                "the sim", i + 1, n, ds, rl_rod_n(rod), rl_rod_ds(rod));
+    if (g >= 0) H5Gclose(g);
+  }
+  clamps_differ(buf, len, file, sim);
+  const int work = H5Lexists(file, "work", H5P_DEFAULT) > 0;
+  if (work != (rl_sim_has_outside(sim) != 0))
+    h5_differ(buf, len, work ? "the file has /work (loads, clamps or contact), the sim has none"
+                             : "the sim has loads, clamps or contact, the file has no /work");
+  if (record >= 0) {
+    const int parts = has(file, "rod1", "velocities_force"), forces = has(file, "power", "total");
+    if (parts != !!(record & RL_H5_PARTS) || forces != !!(record & RL_H5_FORCES))
+      h5_differ(buf, len, "the file records %s, the run asks for %s (record)",
+                record_text(parts, forces),
+                record_text(record & RL_H5_PARTS, record & RL_H5_FORCES));
+  }
+  return 0;
 }

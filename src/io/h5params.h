@@ -54,6 +54,16 @@ int h5_write_rod_attrs(hid_t g, const rl_rod *rod, rl_units u);
 /* The attributes of /reactions: each of the K clamps' rod, node, motor, axis. */
 int h5_reaction_attrs(hid_t g, rl_sim *sim, size_t K);
 
+/*
+** What differs between the file and the sim in what makes the file's
+** identity: the rod count, every file-scope setting of the parameter tables
+** (step/params.h), each rod's n and ds, the clamps (count, rod, node),
+** /work, and (record >= 0) the record flags' datasets. Appended to buf; -1
+** if the file is not a rodlab output file (no nrods). Append and restore
+** both refuse on it, so they refuse the same.
+*/
+int h5_identity_differ(hid_t file, rl_sim *sim, int record, char *buf, size_t len);
+
 /* Appends "; " and the formatted text to the list of differences buf. */
 void h5_differ(char *buf, size_t len, const char *fmt, ...) RL_PRINTF(3, 4);
 /* What differs between rod i's parameters a in the file (from step `from`)

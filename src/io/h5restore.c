@@ -17,21 +17,17 @@ int rl_h5_restore(rl_sim *sim, const char *path, long record, long *restored, rl
   hid_t f = H5Fopen(path, H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
   if (f < 0) return rl_h5_fail(err, NULL, "cannot open '%s'", path), RL_EIO;
   const size_t nr = rl_sim_nrods(sim);
-  rl_sim_params p = rl_sim_params_get(sim);
   char diff[900] = "";
   double **state = calloc(nr, sizeof *state);
   long long step = -1;
   int rc = RL_EIO;
-  double fp[4];
   hid_t time = H5Dopen2(f, "time", H5P_DEFAULT), steps = H5Dopen2(f, "step", H5P_DEFAULT);
   long records = time >= 0 ? h5_series_len(time) : -1;
   if (!state) {
     rc = rl_err_set(err, RL_ENOMEM, "no memory to restore from '%s'", path);
     goto out;
   }
-  if (records < 0 || steps < 0 || h5_attr_read(f, "nrods", &fp[0], 1) < 0 ||
-      h5_attr_read(f, "mu", &fp[1], 1) < 0 || h5_attr_read(f, "eps", &fp[2], 1) < 0 ||
-      h5_attr_read(f, "dt", &fp[3], 1) < 0) {
+  if (records < 0 || steps < 0 || h5_identity_differ(f, sim, -1, diff, sizeof diff) < 0) {
     rl_h5_fail(err, NULL, "'%s' is not a rodlab output file", path);
     goto out;
   }
@@ -55,25 +51,20 @@ int rl_h5_restore(rl_sim *sim, const char *path, long record, long *restored, rl
     rl_h5_fail(err, NULL, "cannot read /step and /time of '%s'", path);
     goto out;
   }
-  if (fp[0] != (double)nr)
-    h5_differ(diff, sizeof diff, "%.0f rods in the file, %zu in the sim", fp[0], nr);
-  if (fp[1] != p.mu) h5_differ(diff, sizeof diff, "mu = %.17g in the file, %.17g in the sim", fp[1], p.mu);
-  if (fp[2] != p.eps) h5_differ(diff, sizeof diff, "eps = %.17g in the file, %.17g in the sim", fp[2], p.eps);
-  if (fp[3] != p.dt) h5_differ(diff, sizeof diff, "dt = %.17g in the file, %.17g in the sim", fp[3], p.dt);
-  for (size_t i = 0; i < nr && fp[0] == (double)nr; i++) {
+  /* the rods' parameters in force at the record, once the rods are the sim's */
+  const int same = !diff[0];
+  for (size_t i = 0; i < nr && same; i++) {
     rl_rod *rod = rl_sim_rod(sim, i);
     const size_t n = rl_rod_n(rod);
     char name[32];
     snprintf(name, sizeof name, "rod%zu", i + 1);
     hid_t g = H5Gopen2(f, name, H5P_DEFAULT), ch[NCH];
     for (int c = 0; c < NCH; c++) ch[c] = -1;
-    double fn = 0, fds = 0;
     long rows, row, t0;
     rod_params in_file = {0}, here;
-    int ok = g >= 0 && h5_attr_read(g, "n", &fn, 1) == 0 && h5_attr_read(g, "ds", &fds, 1) == 0 &&
-             h5_changes_open(g, ch) == 0 && h5_changes_scan(ch, step, &rows, &row, &t0) == 0 &&
+    int ok = g >= 0 && h5_changes_open(g, ch) == 0 && h5_changes_scan(ch, step, &rows, &row, &t0) == 0 &&
              h5_changes_read(ch, row, t0, &in_file) == 0;
-    if (ok && fn == (double)n && fds == rl_rod_ds(rod)) {
+    if (ok) {
       long long from = 0;
       h5_series_read(ch[CH_STEP], H5T_NATIVE_LLONG, (hsize_t)row, 1, &from);
       if (h5_params_of(rod, &here) == 0) {
@@ -89,9 +80,6 @@ int rl_h5_restore(rl_sim *sim, const char *path, long record, long *restored, rl
         H5Dclose(x);
         H5Dclose(d);
       } H5E_END_TRY;
-    } else if (ok) {
-      h5_differ(diff, sizeof diff, "rod %zu: n = %.0f, ds = %.17g in the file; n = %zu, ds = "
-             "%.17g in the sim", i + 1, fn, fds, n, rl_rod_ds(rod));
     }
     h5_params_free(&in_file);
     H5E_BEGIN_TRY {

@@ -7,6 +7,7 @@
 */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -315,4 +316,50 @@ int h5_energy_append(hid_t ids[NCOMP], hsize_t rec, const rl_energy *e) {
 
 int h5_flush(hid_t file, int live) {
   return live && H5Fflush(file, H5F_SCOPE_GLOBAL) < 0 ? -1 : 0;
+}
+
+long h5_attr_len(hid_t obj, const char *name) {
+  if (H5Aexists(obj, name) <= 0) return -1;
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  hid_t space = a >= 0 ? H5Aget_space(a) : -1;
+  hssize_t n = space >= 0 ? H5Sget_simple_extent_npoints(space) : -1;
+  if (space >= 0) H5Sclose(space);
+  if (a >= 0) H5Aclose(a);
+  return n < 0 ? -1 : (long)n;
+}
+
+int h5_attr_read_string(hid_t obj, const char *name, char *buf, size_t len) {
+  if (len == 0 || H5Aexists(obj, name) <= 0) return -1;
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  hid_t ft = a >= 0 ? H5Aget_type(a) : -1, space = a >= 0 ? H5Aget_space(a) : -1;
+  int rc = -1;
+  if (ft >= 0 && space >= 0 && H5Tget_class(ft) == H5T_STRING &&
+      H5Sget_simple_extent_npoints(space) == 1) {
+    hid_t mt = H5Tcopy(H5T_C_S1); /* in the file's character set: HDF5 converts none */
+    if (mt >= 0 && H5Tset_cset(mt, H5Tget_cset(ft)) < 0) {
+      H5Tclose(mt);
+      mt = -1;
+    }
+    if (H5Tis_variable_str(ft) > 0) {
+      char *s = NULL;
+      if (mt >= 0 && H5Tset_size(mt, H5T_VARIABLE) >= 0 && H5Aread(a, mt, &s) >= 0 && s) {
+        snprintf(buf, len, "%s", s);
+        H5free_memory(s);
+        rc = 0;
+      }
+    } else {
+      size_t size = H5Tget_size(ft);
+      char *s = size > 0 && size < (1u << 20) ? calloc(1, size + 1) : NULL;
+      if (s && mt >= 0 && H5Tset_size(mt, size) >= 0 && H5Aread(a, mt, s) >= 0) {
+        snprintf(buf, len, "%s", s);
+        rc = 0;
+      }
+      free(s);
+    }
+    if (mt >= 0) H5Tclose(mt);
+  }
+  if (ft >= 0) H5Tclose(ft);
+  if (space >= 0) H5Sclose(space);
+  if (a >= 0) H5Aclose(a);
+  return rc;
 }

@@ -32,6 +32,10 @@ int h5_end_attrs(hid_t obj, const char *reason, long final_step, long records,
                  const rl_sim_stats *st);
 /* len numbers as doubles; -1 if missing or of another size. */
 int h5_attr_read(hid_t obj, const char *name, double *v, hssize_t len);
+/* The number of values of an attribute, -1 if missing. */
+long h5_attr_len(hid_t obj, const char *name);
+/* A scalar string attribute (fixed or variable length), cut to len - 1 bytes. */
+int h5_attr_read_string(hid_t obj, const char *name, char *buf, size_t len);
 void h5_now_utc(char buf[32]);
 
 int h5_set_compact(hid_t plist);
