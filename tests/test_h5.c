@@ -565,7 +565,7 @@ static void test_killed(void) {
     if (!h) _exit(2);
     for (int k = 0; k < done; k++) {
       if (k) rl_sim_step(r.sim, EVERY, &last_err);
-      if (rl_h5_append(h, r.sim, &err) < 0) _exit(3);
+      if (rl_h5_append(h, r.sim, &err) != RL_OK) _exit(3);
     }
     raise(SIGKILL);
     _exit(4);
@@ -621,9 +621,9 @@ static void test_lock(void) {
     rl_err err;
     char c;
     rl_h5 *h = rl_h5_create(path, RL_H5_NEW, r.sim, NULL, &err);
-    if (!h || rl_h5_append(h, r.sim, &err) < 0 || write(back[1], "w", 1) != 1 ||
+    if (!h || rl_h5_append(h, r.sim, &err) != RL_OK || write(back[1], "w", 1) != 1 ||
         read(go[0], &c, 1) != 1 || rl_sim_step(r.sim, EVERY, &err) ||
-        rl_h5_append(h, r.sim, &err) < 0 || rl_h5_close(h, "closed", &err) < 0)
+        rl_h5_append(h, r.sim, &err) != RL_OK || rl_h5_close(h, "closed", &err) != RL_OK)
       _exit(2);
     _exit(0);
   }
@@ -666,7 +666,64 @@ static void test_lock(void) {
   run_free(&r);
 }
 
+/* An Omega that fails once *fail is set. */
+static int omega_fails(void *ctx, size_t n, const double *s, double t, double *om, rl_err *err) {
+  (void)s, (void)t;
+  if (*(int *)ctx) return rl_err_set(err, RL_ECALLBACK, "Omega failed on purpose");
+  memset(om, 0, 3 * n * sizeof *om);
+  return RL_OK;
+}
+
+/* A NULL rl_err never turns a failure into success, and is never read. */
+static void test_null_err(void) {
+  char dir[] = "/tmp/test_h5_null_XXXXXX", path[64], missing[80];
+  CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+  snprintf(path, sizeof path, "%s/x.h5", dir);
+  snprintf(missing, sizeof missing, "%s/no/such/dir/x.h5", dir);
+  int fail = 0;
+  rl_rod *rod = rl_rod_new_straight(N1, 0.1, 0.01, NULL);
+  rl_rod_set_omega_fn(rod, omega_fails, &fail);
+  const rl_sim_params p = {8.9e-8, 0.5, 1e-7};
+  rl_sim *sim = rl_sim_new(&p, &rod, 1, NULL);
+  CHECK(rl_h5_create(missing, RL_H5_NEW, sim, NULL, NULL) == NULL, "create: no such directory");
+  rl_h5 *h = rl_h5_create(path, RL_H5_NEW, sim, NULL, NULL);
+  CHECK(h != NULL && rl_h5_append(h, sim, NULL) == RL_OK, "a first record");
+  CHECK(rl_h5_create(path, RL_H5_NEW, sim, NULL, NULL) == NULL, "create: the file exists");
+  CHECK(rl_h5_create(path, RL_H5_APPEND, sim, NULL, NULL) == NULL, "append: held by h");
+  CHECK(rl_sim_step(sim, 1, NULL) == RL_OK, "a step");
+  fail = 1; /* the new state's energy, forces and velocities need Omega */
+  CHECK(rl_h5_append(h, sim, NULL) == RL_ECALLBACK, "append: Omega fails");
+  rl_sink sink = rl_h5_sink(h);
+  CHECK(sink.record(sink.ctx, sim, NULL) == RL_ECALLBACK, "the sink's record: Omega fails");
+  const unsigned flags = RL_H5_PARTS;
+  rl_sink follow = rl_h5_follower_sink(&flags);
+  /* the follower fails as the sim does: with a NULL err, the sim's own
+     report of the failure is step/sim.c's and util/err.c's (rl_err_wrap) */
+  const int sim_fails = rl_sim_velocities(sim, NULL) == NULL;
+  const int rc = follow.record(follow.ctx, sim, NULL);
+  CHECK(sim_fails ? rc == RL_ECALLBACK : rc == RL_OK, "the follower's record: %d", rc);
+  CHECK(rl_h5_note_changes(h, sim, NULL) == RL_OK, "no change to note");
+  CHECK(rl_h5_close(h, "done", NULL) == RL_OK, "close");
+  long restored = -1;
+  CHECK(rl_h5_restore(sim, missing, -1, &restored, NULL) == RL_EIO && restored == 0,
+        "restore: no such file");
+  fail = 0;
+  rl_sim *other = rl_sim_new(&(rl_sim_params){8.9e-8, 0.25, 1e-7}, &rod, 1, NULL);
+  CHECK(rl_h5_restore(other, path, -1, NULL, NULL) == RL_EINVAL, "restore: another eps");
+  CHECK(rl_h5_create(path, RL_H5_APPEND, other, NULL, NULL) == NULL, "append: another eps");
+  rl_sim_free(other);
+  rl_sim_free(sim);
+  rl_rod_free(rod);
+  char *xdmf = malloc(strlen(dir) + 16);
+  sprintf(xdmf, "%s/x.xdmf", dir);
+  remove(xdmf);
+  remove(path);
+  rmdir(dir);
+  free(xdmf);
+}
+
 int main(void) {
+  test_null_err();
   test_round_trip();
   test_killed();
   test_lock();

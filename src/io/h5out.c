@@ -31,6 +31,9 @@
 #include "io/h5read.h"
 #include "io/xdmf.h"
 
+/* An HDF5 call failed: its message in err (rl_h5_fail), RL_EIO returned. */
+#define H5FAIL(...) (rl_h5_fail(__VA_ARGS__), RL_EIO)
+
 #define NWORK 6 /* the /work series, in this order */
 static const char *const work_names[NWORK] = {
   "load_power", "motor_power", "dissipation", "load_work", "motor_work", "contact_energy"
@@ -287,18 +290,18 @@ static int open_outside(rl_h5 *h, rl_err *err) {
   for (int c = 0; h->has_work && c < NWORK; c++) {
     snprintf(name, sizeof name, "work/%s", work_names[c]);
     if ((h->work[c] = H5Dopen2(h->file, name, H5P_DEFAULT)) < 0)
-      return rl_h5_fail(err, NULL, "'%s' has no /%s, and the sim has loads, clamps or "
+      return H5FAIL(err, NULL, "'%s' has no /%s, and the sim has loads, clamps or "
                         "contact", h->path, name);
   }
   for (int c = 0; h->nclamps && c < NREACT; c++) {
     snprintf(name, sizeof name, "reactions/%s", react_names[c]);
     if ((h->react[c] = H5Dopen2(h->file, name, H5P_DEFAULT)) < 0)
-      return rl_h5_fail(err, NULL, "'%s' has no /%s, and the sim has clamps", h->path, name);
+      return H5FAIL(err, NULL, "'%s' has no /%s, and the sim has clamps", h->path, name);
   }
   for (int c = 0; (h->more & RL_H5_FORCES) && c < 3; c++) {
     snprintf(name, sizeof name, "power/%s", power_names[c]);
     if ((h->power[c] = H5Dopen2(h->file, name, H5P_DEFAULT)) < 0)
-      return rl_h5_fail(err, NULL, "'%s' has no /%s: it was not written with record = "
+      return H5FAIL(err, NULL, "'%s' has no /%s: it was not written with record = "
                         "{ \"forces\" }", h->path, name);
   }
   for (size_t i = 0; i < h->nrods; i++)
@@ -306,7 +309,7 @@ static int open_outside(rl_h5 *h, rl_err *err) {
       if (!(h->more & (c < 5 ? RL_H5_PARTS : RL_H5_FORCES))) continue;
       snprintf(name, sizeof name, "rod%zu/%s", i + 1, more_names[c]);
       if ((h->rods[i].more[c] = H5Dopen2(h->file, name, H5P_DEFAULT)) < 0)
-        return rl_h5_fail(err, NULL, "'%s' has no /%s: it was not written with this "
+        return H5FAIL(err, NULL, "'%s' has no /%s: it was not written with this "
                           "'record'", h->path, name);
     }
   return 0;
@@ -335,7 +338,7 @@ static int create_new(rl_h5 *h, rl_h5_mode mode, rl_sim *sim, const rl_h5_meta *
                       rl_err *err) {
   const char *path = h->path;
   char *part = h5_with_suffix(path, strlen(path), ".part"), *xpath = h5_xdmf_path(path);
-  int old_fd = -1, rc = -1;
+  int old_fd = -1, rc = RL_EIO;
   long holder = 0;
   if (!part || !xpath) {
     rl_err_set(err, RL_ENOMEM, "no memory for output file '%s'", path);
@@ -457,18 +460,18 @@ static int open_rod(rl_h5 *h, size_t i, rl_sim *sim, rl_err *err) {
       (r->segment_energy = H5Dopen2(g, "segment_energy", H5P_DEFAULT)) < 0 ||
       h5_energy_open(g, "energy", r->energy) < 0 || h5_changes_open(g, r->log.ch) < 0) {
     if (g >= 0) H5Gclose(g);
-    return rl_h5_fail(err, NULL, "'%s' is not a rodlab output file with a /%s", h->path, name);
+    return H5FAIL(err, NULL, "'%s' is not a rodlab output file with a /%s", h->path, name);
   }
   H5Gclose(g);
   long row, t0;
   if (h5_changes_scan(r->log.ch, LLONG_MAX, &r->log.changes, &row, &t0) < 0 ||
       h5_changes_read(r->log.ch, row, t0, &r->log.last) < 0)
-    return rl_h5_fail(err, NULL, "cannot read the parameter log /%s/changes of '%s'", name,
+    return H5FAIL(err, NULL, "cannot read the parameter log /%s/changes of '%s'", name,
                       h->path);
   r->log.tether_rows = t0 + (long)r->log.last.ntethers;
   for (int c = 0; c < NCH; c++)
     if (h5_series_truncate(r->log.ch[c], c >= CH_NODE ? r->log.tether_rows : r->log.changes) < 0)
-      return rl_h5_fail(err, NULL, "cannot write '%s'", h->path);
+      return H5FAIL(err, NULL, "cannot write '%s'", h->path);
   /* compared at the first record: what changed between the runs */
   r->version = rl_rod_version(rl_sim_rod(sim, i)) - 1;
   return 0;
@@ -477,35 +480,36 @@ static int open_rod(rl_h5 *h, size_t i, rl_sim *sim, rl_err *err) {
 /* Continue the file at h->path, which h->lock_fd holds. */
 static int open_existing(rl_h5 *h, rl_sim *sim, const rl_h5_meta *meta, rl_err *err) {
   const char *path = h->path;
+  int rc;
   hid_t fapl = writer_fapl(1);
   if (fapl >= 0) h->file = H5Fopen(path, H5F_ACC_RDWR, fapl);
   if (fapl >= 0) H5Pclose(fapl);
-  if (h->file < 0) return rl_h5_fail(err, NULL, "cannot open '%s' to continue it", path);
+  if (h->file < 0) return H5FAIL(err, NULL, "cannot open '%s' to continue it", path);
   /* a killed writer can leave the superblock's end of allocation below the
      data it wrote: new objects would be placed over them (h5clear -i) */
   if (H5Fincrement_filesize(h->file, 0) < 0)
-    return rl_h5_fail(err, NULL, "cannot open '%s' to continue it", path);
+    return H5FAIL(err, NULL, "cannot open '%s' to continue it", path);
   char diff[900] = "";
   if (h5_identity_differ(h->file, sim, (int)h->more, diff, sizeof diff) < 0)
-    return rl_err_set(err, RL_EIO, "'%s' is not a rodlab output file", path), -1;
+    return rl_err_set(err, RL_EIO, "'%s' is not a rodlab output file", path);
   if (diff[0])
-    return rl_err_set(err, RL_EINVAL, "cannot continue '%s' with this sim: %s", path, diff), -1;
+    return rl_err_set(err, RL_EINVAL, "cannot continue '%s' with this sim: %s", path, diff);
   if ((h->time = H5Dopen2(h->file, "time", H5P_DEFAULT)) < 0 ||
       (h->step = H5Dopen2(h->file, "step", H5P_DEFAULT)) < 0 ||
       h5_energy_open(h->file, "energy", h->energy) < 0)
-    return rl_h5_fail(err, NULL, "'%s' is not a rodlab output file", path);
+    return H5FAIL(err, NULL, "'%s' is not a rodlab output file", path);
   for (size_t i = 0; i < h->nrods; i++)
-    if (open_rod(h, i, sim, err) < 0) return -1;
-  if (open_outside(h, err) < 0) return -1;
+    if ((rc = open_rod(h, i, sim, err)) != RL_OK) return rc;
+  if ((rc = open_outside(h, err)) != RL_OK) return rc;
   long rec = h5_series_len(h->time);
   h->times = malloc((size_t)(rec > 0 ? rec : 1) * sizeof *h->times);
   if (rec < 0 || !h->times || h5_series_read(h->time, H5T_NATIVE_DOUBLE, 0, rec, h->times) < 0)
-    return rl_h5_fail(err, NULL, "cannot read /time of '%s'", path);
+    return H5FAIL(err, NULL, "cannot read /time of '%s'", path);
   h->records = rec;
   h->times_cap = (size_t)(rec > 0 ? rec : 1);
   long long last = -1;
   if (rec > 0 && h5_series_read(h->step, H5T_NATIVE_LLONG, rec - 1, 1, &last) < 0)
-    return rl_h5_fail(err, NULL, "cannot read /step of '%s'", path);
+    return H5FAIL(err, NULL, "cannot read /step of '%s'", path);
   h->last_step = h->final_step = (long)last;
   /* what a killed or failed writer left beyond the last complete record */
   int cut = h5_series_truncate(h->step, rec) < 0;
@@ -518,30 +522,30 @@ static int open_existing(rl_h5 *h, rl_sim *sim, const rl_h5_meta *meta, rl_err *
     for (int c = 0; c < NCOMP; c++) cut |= h5_series_truncate(r->energy[c], rec) < 0;
   }
   cut |= truncate_outside(h, (hsize_t)rec) < 0;
-  if (cut) return rl_h5_fail(err, NULL, "cannot write '%s'", path);
+  if (cut) return H5FAIL(err, NULL, "cannot write '%s'", path);
   const long steps = rl_sim_steps(sim);
   if (rec > 0 && steps < last)
     return rl_err_set(err, RL_EINVAL, "'%s' ends at step %lld (record %ld); the sim is at "
                       "step %ld: restore it first (sim:restore), or write another file", path,
-                      last, rec, steps), -1;
+                      last, rec, steps);
   if (rec > 0 && steps == last) {
     size_t which;
     if (!same_state(h, sim, rec - 1, &which))
       return rl_err_set(err, RL_EINVAL, "rod %zu of the sim is not in the state of the last "
                         "record (%ld, step %lld) of '%s': restore it first "
-                        "(sim:restore(path))", which + 1, rec, last, path), -1;
+                        "(sim:restore(path))", which + 1, rec, last, path);
     h->skip_first = 1;
   }
   H5G_info_t runs;
   if (H5Gget_info_by_name(h->file, "runs", &runs, H5P_DEFAULT) < 0)
-    return rl_h5_fail(err, NULL, "'%s' has no /runs: not a file rodlab can continue", path);
+    return H5FAIL(err, NULL, "'%s' has no /runs: not a file rodlab can continue", path);
   rl_h5_meta none = {0};
   if (!meta) meta = &none;
   if ((h->run = h5_write_run(h->file, (long)runs.nlinks + 1, sim, meta, RL_H5_APPEND,
                              h->skip_first ? h->records : h->records + 1)) < 0 ||
       h5_attr_reason(h->file, "stop_reason", "running") < 0)
-    return rl_h5_fail(err, NULL, "cannot write the parameters to '%s'", path);
-  if (H5Fstart_swmr_write(h->file) < 0) return rl_h5_fail(err, NULL, "cannot write '%s'", path);
+    return H5FAIL(err, NULL, "cannot write the parameters to '%s'", path);
+  if (H5Fstart_swmr_write(h->file) < 0) return H5FAIL(err, NULL, "cannot write '%s'", path);
   h->live = 1;
   return 0;
 }
@@ -581,7 +585,7 @@ int rl_h5_note_changes(rl_h5 *h, rl_sim *sim, rl_err *err) {
     rod_params now;
     if (h5_params_of(rod, &now) < 0)
       return rl_err_set(err, RL_ENOMEM, "no memory to compare the parameters of rod %zu",
-                        i + 1), -1;
+                        i + 1);
     if (h5_params_equal(&now, &r->log.last)) {
       h5_params_free(&now);
       continue;
@@ -589,7 +593,7 @@ int rl_h5_note_changes(rl_h5 *h, rl_sim *sim, rl_err *err) {
     if (h5_changes_write(h->file, h->live, &r->log, &now, rl_sim_steps(sim)) < 0) {
       h5_params_free(&now);
       h->failed = 1;
-      return rl_h5_fail(err, NULL, "cannot log the new parameters of rod %zu in '%s'", i + 1,
+      return H5FAIL(err, NULL, "cannot log the new parameters of rod %zu in '%s'", i + 1,
                         h->path);
     }
     h5_params_free(&r->log.last);
@@ -619,11 +623,12 @@ static int write_failed(rl_h5 *h, rl_err *err, const char *what) {
     }
     truncate_outside(h, n);
   } H5E_END_TRY;
-  return -1;
+  return RL_EIO;
 }
 
 /* What a record holds beyond the rods' own, asked of the sim before
-   anything of the record is written (a callback may fail). Its flow
+   anything of the record is written (a callback may fail: its code, or
+   RL_ECALLBACK for a NULL err). Its flow
    evaluations are follow_record's too (the ranks that do not write). */
 typedef struct outside_rec {
   rl_sim_work work;
@@ -634,26 +639,29 @@ typedef struct outside_rec {
 } outside_rec;
 
 static int gather_outside(rl_h5 *h, rl_sim *sim, outside_rec *o, rl_err *err) {
+  const int failed = RL_ECALLBACK;
+  int rc;
   memset(o, 0, sizeof *o);
-  if (h->has_work && rl_sim_work_get(sim, &o->work, err)) return -1;
+  if (h->has_work && (rc = rl_sim_work_get(sim, &o->work, err))) return rc;
   if (h->nclamps) {
-    if (rl_sim_reactions(sim, &o->re, &o->nre, err)) return -1;
+    if ((rc = rl_sim_reactions(sim, &o->re, &o->nre, err))) return rc;
     if (o->nre != h->nclamps)
       return rl_err_set(err, RL_EIO, "'%s' was created for %zu clamps, the sim has %zu",
-                        h->path, h->nclamps, o->nre), -1;
+                        h->path, h->nclamps, o->nre);
   }
   rl_sim_parts pt = {0};
-  if (((h->more & RL_H5_PARTS) && rl_sim_velocity_parts(sim, &pt, err)) ||
-      ((h->more & RL_H5_FORCES) &&
-       rl_sim_power(sim, &o->power[0], &o->power[1], &o->power[2], err)))
-    return -1;
+  if ((h->more & RL_H5_PARTS) && (rc = rl_sim_velocity_parts(sim, &pt, err))) return rc;
+  if ((h->more & RL_H5_FORCES) &&
+      (rc = rl_sim_power(sim, &o->power[0], &o->power[1], &o->power[2], err)))
+    return rc;
   o->more[0] = pt.u_force, o->more[1] = pt.u_torque;
   o->more[3] = pt.w_force, o->more[4] = pt.w_torque;
-  if ((h->more & RL_H5_PARTS) && !(o->more[2] = rl_sim_angular_velocities(sim, err))) return -1;
+  if ((h->more & RL_H5_PARTS) && !(o->more[2] = rl_sim_angular_velocities(sim, err)))
+    return err ? err->code : failed;
   if ((h->more & RL_H5_FORCES) &&
       (!(o->more[5] = rl_sim_forces(sim, err)) || !(o->more[6] = rl_sim_torques(sim, err))))
-    return -1;
-  return 0;
+    return err ? err->code : failed;
+  return RL_OK;
 }
 
 /* Phase 1 of record rec beyond the rods' own: /work, /reactions, and what
@@ -696,12 +704,12 @@ static int write_outside(rl_h5 *h, const outside_rec *o, hsize_t rec) {
 int rl_h5_append(rl_h5 *h, rl_sim *sim, rl_err *err) {
   rl_h5_detail(NULL, 0);
   if (h->failed)
-    return rl_err_set(err, RL_EIO, "no more records in '%s' after a failed write", h->path),
-           -1;
+    return rl_err_set(err, RL_EIO, "no more records in '%s' after a failed write", h->path);
   if (rl_sim_nrods(sim) != h->nrods)
     return rl_err_set(err, RL_EIO, "'%s' was created for %zu rods, the sim has %zu",
-                      h->path, h->nrods, rl_sim_nrods(sim)), -1;
-  if (rl_h5_note_changes(h, sim, err) < 0) return -1;
+                      h->path, h->nrods, rl_sim_nrods(sim));
+  int rc = rl_h5_note_changes(h, sim, err);
+  if (rc) return rc;
   const long long step = rl_sim_steps(sim);
   if (h->skip_first) {
     h->skip_first = 0;
@@ -709,31 +717,31 @@ int rl_h5_append(rl_h5 *h, rl_sim *sim, rl_err *err) {
   }
   rl_energy total;
   const double *u = NULL;
-  int rc = rl_sim_energy(sim, &total, h->per_rod, err);
+  rc = rl_sim_energy(sim, &total, h->per_rod, err);
   if (rc == RL_OK && !(u = rl_sim_velocities(sim, err))) rc = err ? err->code : RL_ECALLBACK;
-  if (rc) return rl_err_wrap(err, "cannot write record %ld of '%s'", h->records + 1, h->path), -1;
+  if (rc) return rl_err_wrap(err, "cannot write record %ld of '%s'", h->records + 1, h->path), rc;
   const hsize_t rec = (hsize_t)h->records;
   const double t = rl_sim_time(sim);
   for (size_t i = 0; i < h->nrods; i++) {
     rl_rod *rod = rl_sim_rod(sim, i);
     if (rl_rod_n(rod) != h->rods[i].n)
       return rl_err_set(err, RL_EIO, "rod %zu has %zu nodes, '%s' was created for %zu",
-                        i + 1, rl_rod_n(rod), h->path, h->rods[i].n), -1;
+                        i + 1, rl_rod_n(rod), h->path, h->rods[i].n);
   }
   if ((size_t)h->records == h->times_cap) {
     size_t cap = h->times_cap ? 2 * h->times_cap : 64;
     double *tt = realloc(h->times, cap * sizeof *tt);
-    if (!tt) return rl_err_set(err, RL_ENOMEM, "no memory for record %ld", h->records + 1), -1;
+    if (!tt) return rl_err_set(err, RL_ENOMEM, "no memory for record %ld", h->records + 1);
     h->times = tt;
     h->times_cap = cap;
   }
   for (size_t i = 0; i < h->nrods; i++) /* Omega may fail: before anything is written */
-    if (rl_rod_segment_energy(rl_sim_rod(sim, i), t, h->rods[i].eseg, err) != RL_OK)
+    if ((rc = rl_rod_segment_energy(rl_sim_rod(sim, i), t, h->rods[i].eseg, err)) != RL_OK)
       return rl_err_wrap(err, "cannot write record %ld of '%s': Omega(s,t) of rod %zu failed",
-                         h->records + 1, h->path, i + 1), -1;
+                         h->records + 1, h->path, i + 1), rc;
   outside_rec out;
-  if (gather_outside(h, sim, &out, err))
-    return rl_err_wrap(err, "cannot write record %ld of '%s'", h->records + 1, h->path), -1;
+  if ((rc = gather_outside(h, sim, &out, err)))
+    return rl_err_wrap(err, "cannot write record %ld of '%s'", h->records + 1, h->path), rc;
   /* phase 1: everything but /time, flushed */
   for (size_t i = 0; i < h->nrods; i++) {
     rl_rod *rod = rl_sim_rod(sim, i);
@@ -784,10 +792,10 @@ int rl_h5_close(rl_h5 *h, const char *stop_reason, rl_err *err) {
   if (!h->failed &&
       (h5_end_attrs(h->file, stop_reason, h->final_step, h->records, &h->stats) < 0 ||
        h5_end_attrs(h->run, stop_reason, h->final_step, -1, &h->stats) < 0))
-    rc = rl_h5_fail(err, NULL, "cannot write the stop reason to '%s'", h->path);
+    rc = H5FAIL(err, NULL, "cannot write the stop reason to '%s'", h->path);
   close_ids(h);
   if (H5Fclose(h->file) < 0) {
-    if (rc == 0) rc = rl_h5_fail(err, NULL, "cannot close '%s'", h->path);
+    if (rc == 0) rc = H5FAIL(err, NULL, "cannot close '%s'", h->path);
   } else if (h->records > 0) {
     rl_err xerr;
     if (write_xdmf(h, &xerr) != RL_OK)
@@ -798,14 +806,14 @@ int rl_h5_close(rl_h5 *h, const char *stop_reason, rl_err *err) {
 }
 
 static int sink_record(void *ctx, rl_sim *sim, rl_err *err) {
-  return rl_h5_append(ctx, sim, err) ? err->code : RL_OK;
+  return rl_h5_append(ctx, sim, err);
 }
 
 static int sink_finish(void *ctx, rl_sim *sim, const char *why, rl_err *err) {
   rl_h5 *h = ctx;
   rl_h5_set_final_step(h, rl_sim_steps(sim));
   h->stats = rl_sim_stats_get(sim);
-  return rl_h5_close(h, why, err) ? err->code : RL_OK;
+  return rl_h5_close(h, why, err);
 }
 
 /* What rl_h5_append evaluates of the sim for a record: the flow (in
@@ -813,7 +821,7 @@ static int sink_finish(void *ctx, rl_sim *sim, const char *why, rl_err *err) {
 static int follow_record(void *ctx, rl_sim *sim, rl_err *err) {
   const unsigned record = *(const unsigned *)ctx;
   rl_sim_parts pt;
-  if (!rl_sim_velocities(sim, err)) return err->code;
+  if (!rl_sim_velocities(sim, err)) return err ? err->code : RL_ECALLBACK;
   return (record & RL_H5_PARTS) ? rl_sim_velocity_parts(sim, &pt, err) : RL_OK;
 }
 
