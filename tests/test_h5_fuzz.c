@@ -9,6 +9,8 @@
 ** are deterministic: RL_FUZZ_SEED (default 1) and RL_FUZZ_CASES (default
 ** 200) choose them. What HDF5 itself cannot survive is in docs/output.md.
 */
+#include <hdf5.h>
+#include <math.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -177,7 +179,154 @@ static size_t mutate(const unsigned char *seed, size_t len, unsigned char *out) 
   return n;
 }
 
+/* ---------- crafted files against restore and append ---------- */
+
+#define CN 6 /* nodes of the crafted files' rod */
+
+static rl_sim *crafted_sim(rl_rod **rod) {
+  const rl_sim_params p = {8.9e-8, 0.5, 1e-7};
+  *rod = rl_rod_new_straight(CN, 0.1, 0.01, NULL);
+  return rl_sim_new(&p, rod, 1, NULL);
+}
+
+static void copy_file(const char *from, const char *to) {
+  static unsigned char b[1 << 20];
+  FILE *in = fopen(from, "rb"), *out = fopen(to, "wb");
+  size_t n = in ? fread(b, 1, sizeof b, in) : 0;
+  CHECK(in && out && n > 0 && fwrite(b, 1, n, out) == n, "copy %s", from);
+  if (in) fclose(in);
+  if (out) fclose(out);
+}
+
+/* A chunked 3-record series replacing name: rows of `rank - 1` dims, of type. */
+static void replace_series(hid_t f, const char *name, int rank, const hsize_t *dims, hid_t type) {
+  H5Ldelete(f, name, H5P_DEFAULT);
+  hsize_t maxdims[4] = {H5S_UNLIMITED, dims[1], dims[2], dims[3]}, chunk[4];
+  memcpy(chunk, dims, sizeof chunk);
+  hid_t space = H5Screate_simple(rank, dims, maxdims), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(dcpl, rank, chunk);
+  hid_t d = H5Dcreate2(f, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  CHECK(d >= 0, "crafted %s", name);
+  H5Dclose(d);
+  H5Pclose(dcpl);
+  H5Sclose(space);
+}
+
+static void zero_rows(hid_t f, const char *name) {
+  hid_t d = H5Dopen2(f, name, H5P_DEFAULT), space = H5Dget_space(d);
+  hssize_t n = H5Sget_simple_extent_npoints(space);
+  double *z = calloc((size_t)n, sizeof *z);
+  H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, z);
+  free(z);
+  H5Sclose(space);
+  H5Dclose(d);
+}
+
+/* Each crafted file is refused by restore and by append, with a message
+   naming what is wrong; nothing is read past a buffer (run under ASan). */
+static void test_crafted(void) {
+  char dir[] = "/tmp/test_h5_crafted_XXXXXX", base[64], path[64], other[64];
+  CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+  snprintf(base, sizeof base, "%s/base.h5", dir);
+  snprintf(path, sizeof path, "%s/case.h5", dir);
+  snprintf(other, sizeof other, "%s/outside.bin", dir);
+  rl_err err;
+  rl_rod *rod;
+  rl_sim *sim = crafted_sim(&rod);
+  rl_h5 *h = rl_h5_create(base, RL_H5_NEW, sim, NULL, &err);
+  for (int r = 0; h && r < 3; r++) {
+    CHECK(rl_h5_append(h, sim, &err) == RL_OK, "%s", err.msg);
+    rl_sim_step(sim, 2, NULL);
+  }
+  rl_h5_set_final_step(h, 4);
+  CHECK(h && rl_h5_close(h, "done", &err) == RL_OK, "base file");
+  rl_sim_free(sim);
+  rl_rod_free(rod);
+  static const struct {
+    const char *name, *restore, *append; /* what each message must say */
+  } cases[] = {
+    {"two nodes per record", "rod 1", "/rod1"},
+    {"zero frames", "/rod1/frames of node 1 is not a finite orthonormal", NULL},
+    {"NaN positions", "/rod1/positions of node 1 is not finite", NULL},
+    {"integer time", "not a rodlab output file", "/time"},
+    {"no frames", "rod 1", "/rod1"},
+    {"negative tether count", "rod 1", "/rod1/changes"},
+    {"external link", "not a hard link (/elsewhere)", "not a hard link (/elsewhere)"},
+    {"external storage", NULL, "/rod1"},
+    {"virtual nrods", "not a rodlab output file", "not a rodlab output file"},
+  };
+  for (size_t c = 0; c < sizeof cases / sizeof *cases; c++) {
+    copy_file(base, path);
+    hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    const hsize_t two[3] = {3, 2, 3};
+    switch (c) {
+    case 0: replace_series(f, "/rod1/positions", 3, two, H5T_IEEE_F64LE); break;
+    case 1: zero_rows(f, "/rod1/frames"); break;
+    case 2: {
+      hid_t d = H5Dopen2(f, "/rod1/positions", H5P_DEFAULT);
+      double v[3 * 3 * CN];
+      H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+      v[2 * 3 * CN] = NAN;
+      H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+      H5Dclose(d);
+      break;
+    }
+    case 3: replace_series(f, "/time", 1, (const hsize_t[4]){3}, H5T_STD_I64LE); break;
+    case 4: H5Ldelete(f, "/rod1/frames", H5P_DEFAULT); break;
+    case 5: {
+      hid_t d = H5Dopen2(f, "/rod1/changes/ntethers", H5P_DEFAULT);
+      const long long v = -5;
+      H5Dwrite(d, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v);
+      H5Dclose(d);
+      break;
+    }
+    case 6: H5Lcreate_external("outside.h5", "/x", f, "elsewhere", H5P_DEFAULT, H5P_DEFAULT); break;
+    case 7: { /* /rod1/velocities kept in a file beside it */
+      H5Ldelete(f, "/rod1/velocities", H5P_DEFAULT);
+      const hsize_t dims[3] = {3, CN, 3};
+      hid_t space = H5Screate_simple(3, dims, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+      H5Pset_external(dcpl, other, 0, 3 * CN * 3 * 8);
+      hid_t d = H5Dcreate2(f, "/rod1/velocities", H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl,
+                           H5P_DEFAULT);
+      CHECK(d >= 0, "external storage");
+      H5Dclose(d);
+      H5Pclose(dcpl);
+      H5Sclose(space);
+      break;
+    }
+    case 8: H5Adelete(f, "nrods"); break;
+    }
+    H5Fclose(f);
+    sim = crafted_sim(&rod);
+    if (cases[c].restore)
+      CHECK(rl_h5_restore(sim, path, -1, NULL, &err) != RL_OK &&
+            strstr(err.msg, cases[c].restore) && rl_sim_steps(sim) == 0,
+            "restore refuses %s: %s", cases[c].name, err.msg);
+    if (cases[c].append) {
+      /* at the file's last step, as after a restore */
+      CHECK(rl_sim_set_clock(sim, 4, 4e-7, NULL) == RL_OK, "clock");
+      h = rl_h5_create(path, RL_H5_APPEND, sim, NULL, &err);
+      CHECK(h == NULL && strstr(err.msg, cases[c].append), "append refuses %s: %s",
+            cases[c].name, err.msg);
+      if (h) rl_h5_close(h, "", NULL);
+    }
+    rl_sim_free(sim);
+    rl_rod_free(rod);
+    FILE *o = fopen(other, "rb");
+    CHECK(!o || (fseek(o, 0, SEEK_END) == 0 && ftell(o) == 0), "nothing written outside");
+    if (o) fclose(o);
+    remove(other);
+  }
+  const char *const left[] = {"base.h5", "base.xdmf", "case.h5", "case.xdmf", "case.h5.part"};
+  for (size_t i = 0; i < sizeof left / sizeof *left; i++) {
+    snprintf(path, sizeof path, "%s/%s", dir, left[i]);
+    remove(path);
+  }
+  CHECK(rmdir(dir) == 0, "the crafted files' directory is left empty");
+}
+
 int main(void) {
+  test_crafted();
   const char *s = getenv("RL_FUZZ_SEED"), *c = getenv("RL_FUZZ_CASES");
   rng = s && *s ? strtoull(s, NULL, 10) : 1;
   if (rng == 0) rng = 1;

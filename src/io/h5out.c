@@ -286,30 +286,32 @@ static int create_outside(rl_h5 *h, rl_sim *sim) {
 /* The same datasets of a file being continued: the sim must ask for what
    the file holds. */
 static int open_outside(rl_h5 *h, rl_err *err) {
+  const hsize_t vec[2] = {h->nclamps, 3}, one[1] = {h->nclamps};
   char name[64];
   for (int c = 0; h->has_work && c < NWORK; c++) {
     snprintf(name, sizeof name, "work/%s", work_names[c]);
-    if ((h->work[c] = H5Dopen2(h->file, name, H5P_DEFAULT)) < 0)
-      return H5FAIL(err, NULL, "'%s' has no /%s, and the sim has loads, clamps or "
+    if ((h->work[c] = h5_series_open(h->file, name, 1, NULL, 0)) < 0)
+      return H5FAIL(err, NULL, "'%s' has no /%s (as rodlab writes it), and the sim has loads, clamps or "
                         "contact", h->path, name);
   }
   for (int c = 0; h->nclamps && c < NREACT; c++) {
     snprintf(name, sizeof name, "reactions/%s", react_names[c]);
-    if ((h->react[c] = H5Dopen2(h->file, name, H5P_DEFAULT)) < 0)
-      return H5FAIL(err, NULL, "'%s' has no /%s, and the sim has clamps", h->path, name);
+    if ((h->react[c] = h5_series_open(h->file, name, c < 2 ? 3 : 2, c < 2 ? vec : one, 0)) < 0)
+      return H5FAIL(err, NULL, "'%s' has no /%s (as rodlab writes it), and the sim has clamps", h->path, name);
   }
   for (int c = 0; (h->more & RL_H5_FORCES) && c < 3; c++) {
     snprintf(name, sizeof name, "power/%s", power_names[c]);
-    if ((h->power[c] = H5Dopen2(h->file, name, H5P_DEFAULT)) < 0)
-      return H5FAIL(err, NULL, "'%s' has no /%s: it was not written with record = "
+    if ((h->power[c] = h5_series_open(h->file, name, 1, NULL, 0)) < 0)
+      return H5FAIL(err, NULL, "'%s' has no /%s (as rodlab writes it): it was not written with record = "
                         "{ \"forces\" }", h->path, name);
   }
   for (size_t i = 0; i < h->nrods; i++)
     for (int c = 0; c < NMORE; c++) {
       if (!(h->more & (c < 5 ? RL_H5_PARTS : RL_H5_FORCES))) continue;
       snprintf(name, sizeof name, "rod%zu/%s", i + 1, more_names[c]);
-      if ((h->rods[i].more[c] = H5Dopen2(h->file, name, H5P_DEFAULT)) < 0)
-        return H5FAIL(err, NULL, "'%s' has no /%s: it was not written with this "
+      const hsize_t row[2] = {h->rods[i].n, 3};
+      if ((h->rods[i].more[c] = h5_series_open(h->file, name, 3, row, 0)) < 0)
+        return H5FAIL(err, NULL, "'%s' has no /%s (as rodlab writes it): it was not written with this "
                           "'record'", h->path, name);
     }
   return 0;
@@ -454,13 +456,16 @@ static int open_rod(rl_h5 *h, size_t i, rl_sim *sim, rl_err *err) {
   char name[32];
   snprintf(name, sizeof name, "rod%zu", i + 1);
   hid_t g = H5Gopen2(h->file, name, H5P_DEFAULT);
-  if (g < 0 || (r->positions = H5Dopen2(g, "positions", H5P_DEFAULT)) < 0 ||
-      (r->frames = H5Dopen2(g, "frames", H5P_DEFAULT)) < 0 ||
-      (r->velocities = H5Dopen2(g, "velocities", H5P_DEFAULT)) < 0 ||
-      (r->segment_energy = H5Dopen2(g, "segment_energy", H5P_DEFAULT)) < 0 ||
+  const hsize_t vec[2] = {r->n, 3}, mat[3] = {r->n, 3, 3}, seg[2] = {r->n - 1, 4};
+  if (g < 0 || (r->positions = h5_series_open(g, "positions", 3, vec, 0)) < 0 ||
+      (r->frames = h5_series_open(g, "frames", 4, mat, 0)) < 0 ||
+      (r->velocities = h5_series_open(g, "velocities", 3, vec, 0)) < 0 ||
+      (r->segment_energy = h5_series_open(g, "segment_energy", 3, seg, 0)) < 0 ||
       h5_energy_open(g, "energy", r->energy) < 0 || h5_changes_open(g, r->log.ch) < 0) {
     if (g >= 0) H5Gclose(g);
-    return H5FAIL(err, NULL, "'%s' is not a rodlab output file with a /%s", h->path, name);
+    return H5FAIL(err, NULL, "'%s' is not a rodlab output file with a /%s (its datasets "
+                  "missing, or of other shapes or types than the sim's, or not stored as "
+                  "rodlab stores them)", h->path, name);
   }
   H5Gclose(g);
   long row, t0;
@@ -489,15 +494,19 @@ static int open_existing(rl_h5 *h, rl_sim *sim, const rl_h5_meta *meta, rl_err *
      data it wrote: new objects would be placed over them (h5clear -i) */
   if (H5Fincrement_filesize(h->file, 0) < 0)
     return H5FAIL(err, NULL, "cannot open '%s' to continue it", path);
-  char diff[900] = "";
+  char diff[900] = "", link[256];
+  if (h5_no_links_out(h->file, link) < 0)
+    return rl_err_set(err, RL_EIO, "'%s' holds a link that is not a hard link (/%s): rodlab "
+                      "continues only files whose objects are all inside them", path, link);
   if (h5_identity_differ(h->file, sim, (int)h->more, diff, sizeof diff) < 0)
     return rl_err_set(err, RL_EIO, "'%s' is not a rodlab output file", path);
   if (diff[0])
     return rl_err_set(err, RL_EINVAL, "cannot continue '%s' with this sim: %s", path, diff);
-  if ((h->time = H5Dopen2(h->file, "time", H5P_DEFAULT)) < 0 ||
-      (h->step = H5Dopen2(h->file, "step", H5P_DEFAULT)) < 0 ||
+  if ((h->time = h5_series_open(h->file, "time", 1, NULL, 0)) < 0 ||
+      (h->step = h5_series_open(h->file, "step", 1, NULL, 1)) < 0 ||
       h5_energy_open(h->file, "energy", h->energy) < 0)
-    return H5FAIL(err, NULL, "'%s' is not a rodlab output file", path);
+    return H5FAIL(err, NULL, "'%s' is not a rodlab output file: its /time, /step or /energy "
+                  "is missing, or not a series of numbers as rodlab writes them", path);
   for (size_t i = 0; i < h->nrods; i++)
     if ((rc = open_rod(h, i, sim, err)) != RL_OK) return rc;
   if ((rc = open_outside(h, err)) != RL_OK) return rc;

@@ -183,23 +183,24 @@ int h5_changes_read(const hid_t ch[NCH], long row, long t0, rod_params *p) {
 */
 int h5_changes_scan(const hid_t ch[NCH], long long step, long *rows, long *row, long *t0) {
   long n = h5_series_len(ch[CH_STEP]);
-  if (n < 1) return -1;
+  if (n < 1 || n > (1L << 24)) return -1; /* a rod's changes, not millions */
   long long *steps = malloc((size_t)n * sizeof *steps), *nt = malloc((size_t)n * sizeof *nt);
   int rc = -1;
   if (steps && nt && h5_series_read(ch[CH_STEP], H5T_NATIVE_LLONG, 0, (hsize_t)n, steps) == 0 &&
       h5_series_read(ch[CH_NTETHERS], H5T_NATIVE_LLONG, 0, (hsize_t)n, nt) == 0) {
     long at = 0, before = 0, sum = 0;
-    for (long c = 0; c < n; c++) {
+    rc = 0;
+    for (long c = 0; c < n && rc == 0; c++) {
       if (c == 0 || steps[c] <= step) {
         at = c;
         before = sum;
       }
-      sum += (long)nt[c];
+      if (nt[c] < 0 || nt[c] > (long long)RL_ROD_NMAX) rc = -1;
+      else sum += (long)nt[c];
     }
     *rows = n;
     *row = at;
     *t0 = before;
-    rc = 0;
   }
   free(steps);
   free(nt);
@@ -210,7 +211,9 @@ int h5_changes_open(hid_t rod_group, hid_t ch[NCH]) {
   char name[64];
   for (int c = 0; c < NCH; c++) {
     snprintf(name, sizeof name, "changes/%s", change_sets[c].name);
-    if ((ch[c] = H5Dopen2(rod_group, name, H5P_DEFAULT)) < 0) return -1;
+    if ((ch[c] = h5_series_open(rod_group, name, change_sets[c].rank, &change_sets[c].row,
+                                change_sets[c].integer)) < 0)
+      return -1;
   }
   return 0;
 }

@@ -3,12 +3,33 @@
 ** for a run continued from there. The file is read, as a reader would, up
 ** to the length of /time; the sim must be the one the file was written for.
 */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "io/h5params.h"
 #include "io/h5read.h"
+
+/* The first node (0..n-1) whose position is not finite, or n + the first
+   whose frame is not finite, orthonormal and right-handed to 1e-6; -1 if none. */
+static long bad_state(const double *x, size_t n) {
+  for (size_t k = 0; k < 3 * n; k++)
+    if (!isfinite(x[k])) return (long)(k / 3);
+  for (size_t k = 0; k < n; k++) {
+    const double *d = x + 3 * n + 9 * k;
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) {
+        const double dot = d[3 * i] * d[3 * j] + d[3 * i + 1] * d[3 * j + 1] + d[3 * i + 2] * d[3 * j + 2];
+        if (!(fabs(dot - (i == j)) <= 1e-6)) return (long)(n + k);
+      }
+    /* D1 x D2 . D3 = +1 */
+    const double det = (d[1] * d[5] - d[2] * d[4]) * d[6] + (d[2] * d[3] - d[0] * d[5]) * d[7] +
+                       (d[0] * d[4] - d[1] * d[3]) * d[8];
+    if (!(det > 0)) return (long)(n + k);
+  }
+  return -1;
+}
 
 int rl_h5_restore(rl_sim *sim, const char *path, long record, long *restored, rl_err *err) {
   if (restored) *restored = 0;
@@ -21,14 +42,21 @@ int rl_h5_restore(rl_sim *sim, const char *path, long record, long *restored, rl
   double **state = calloc(nr, sizeof *state);
   long long step = -1;
   int rc = RL_EIO;
-  hid_t time = H5Dopen2(f, "time", H5P_DEFAULT), steps = H5Dopen2(f, "step", H5P_DEFAULT);
+  char link[256];
+  hid_t time = h5_series_open(f, "time", 1, NULL, 0), steps = h5_series_open(f, "step", 1, NULL, 1);
   long records = time >= 0 ? h5_series_len(time) : -1;
   if (!state) {
     rc = rl_err_set(err, RL_ENOMEM, "no memory to restore from '%s'", path);
     goto out;
   }
+  if (h5_no_links_out(f, link) < 0) {
+    rl_err_set(err, RL_EIO, "'%s' holds a link that is not a hard link (/%s): rodlab restores "
+               "only from files whose objects are all inside them", path, link);
+    goto out;
+  }
   if (records < 0 || steps < 0 || h5_identity_differ(f, sim, -1, diff, sizeof diff) < 0) {
-    rl_h5_fail(err, NULL, "'%s' is not a rodlab output file", path);
+    rl_h5_fail(err, NULL, "'%s' is not a rodlab output file (no nrods, or no /time and /step "
+               "series of numbers)", path);
     goto out;
   }
   if (records == 0 && record < 0) { /* killed before its first record: start afresh */
@@ -62,7 +90,7 @@ int rl_h5_restore(rl_sim *sim, const char *path, long record, long *restored, rl
     for (int c = 0; c < NCH; c++) ch[c] = -1;
     long rows, row, t0;
     rod_params in_file = {0}, here;
-    int ok = g >= 0 && h5_changes_open(g, ch) == 0 && h5_changes_scan(ch, step, &rows, &row, &t0) == 0 &&
+    int refused = 0, ok = g >= 0 && h5_changes_open(g, ch) == 0 && h5_changes_scan(ch, step, &rows, &row, &t0) == 0 &&
              h5_changes_read(ch, row, t0, &in_file) == 0;
     if (ok) {
       long long from = 0;
@@ -72,10 +100,19 @@ int rl_h5_restore(rl_sim *sim, const char *path, long record, long *restored, rl
         h5_params_free(&here);
       }
       state[i] = malloc(12 * n * sizeof **state);
-      hid_t x = H5Dopen2(g, "positions", H5P_DEFAULT), d = H5Dopen2(g, "frames", H5P_DEFAULT);
+      const hsize_t vec[2] = {n, 3}, mat[3] = {n, 3, 3};
+      hid_t x = h5_series_open(g, "positions", 3, vec, 0), d = h5_series_open(g, "frames", 4, mat, 0);
       ok = state[i] && x >= 0 && d >= 0 &&
            h5_series_read(x, H5T_NATIVE_DOUBLE, (hsize_t)record, 1, state[i]) == 0 &&
            h5_series_read(d, H5T_NATIVE_DOUBLE, (hsize_t)record, 1, state[i] + 3 * n) == 0;
+      const long bad = ok ? bad_state(state[i], n) : -1;
+      if (bad >= 0) {
+        rc = rl_err_set(err, RL_EIO, "cannot restore record %ld of '%s': /%s/%s of node %zu "
+                        "is %s", record + 1, path, name, bad < (long)n ? "positions" : "frames",
+                        (size_t)(bad % (long)n) + 1,
+                        bad < (long)n ? "not finite" : "not a finite orthonormal right-handed frame");
+        refused = 1;
+      }
       H5E_BEGIN_TRY {
         H5Dclose(x);
         H5Dclose(d);
@@ -86,8 +123,10 @@ int rl_h5_restore(rl_sim *sim, const char *path, long record, long *restored, rl
       for (int c = 0; c < NCH; c++) H5Dclose(ch[c]);
       H5Gclose(g);
     } H5E_END_TRY;
+    if (refused) goto out;
     if (!ok) {
-      rl_h5_fail(err, NULL, "cannot read rod %zu of record %ld of '%s'", i + 1, record + 1,
+      rl_h5_fail(err, NULL, "cannot read rod %zu of record %ld of '%s' (its parameter log, "
+                 "positions or frames missing, or not of the sim's shape)", i + 1, record + 1,
                  path);
       goto out;
     }

@@ -232,7 +232,7 @@ static hid_t series_slab(hid_t d, hsize_t at, hsize_t nrows, int extend, hid_t *
   if (extend) {
     dims[0] = at + nrows;
     if (H5Dset_extent(d, dims) < 0) return -1;
-  } else if (at + nrows > dims[0]) {
+  } else if (at > dims[0] || nrows > dims[0] - at) {
     return -1;
   }
   start[0] = at;
@@ -301,7 +301,7 @@ int h5_energy_open(hid_t loc, const char *group, hid_t ids[NCOMP]) {
   char name[64];
   for (int c = 0; c < NCOMP; c++) {
     snprintf(name, sizeof name, "%s/%s", group, h5_energy_names[c]);
-    if ((ids[c] = H5Dopen2(loc, name, H5P_DEFAULT)) < 0) return -1;
+    if ((ids[c] = h5_series_open(loc, name, 1, NULL, 0)) < 0) return -1;
   }
   return 0;
 }
@@ -362,4 +362,41 @@ int h5_attr_read_string(hid_t obj, const char *name, char *buf, size_t len) {
   if (space >= 0) H5Sclose(space);
   if (a >= 0) H5Aclose(a);
   return rc;
+}
+
+hid_t h5_series_open(hid_t loc, const char *name, int rank, const hsize_t *row, int integer) {
+  if (H5Lexists(loc, name, H5P_DEFAULT) <= 0) return -1;
+  hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+  if (d < 0) return -1;
+  hid_t space = H5Dget_space(d), type = H5Dget_type(d), dcpl = H5Dget_create_plist(d);
+  hsize_t dims[4];
+  int ok = space >= 0 && type >= 0 && dcpl >= 0 && rank >= 1 && rank <= 4 &&
+           H5Sget_simple_extent_ndims(space) == rank &&
+           H5Sget_simple_extent_dims(space, dims, NULL) == rank &&
+           H5Tget_class(type) == (integer ? H5T_INTEGER : H5T_FLOAT) && H5Tget_size(type) <= 8 &&
+           /* the writer's own layout: no external raw data, no virtual dataset */
+           H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_external_count(dcpl) == 0;
+  for (int i = 1; ok && i < rank; i++) ok = dims[i] == row[i - 1];
+  if (dcpl >= 0) H5Pclose(dcpl);
+  if (type >= 0) H5Tclose(type);
+  if (space >= 0) H5Sclose(space);
+  if (!ok) {
+    H5Dclose(d);
+    return -1;
+  }
+  return d;
+}
+
+static herr_t refuse_link(hid_t g, const char *name, const H5L_info_t *info, void *found) {
+  (void)g;
+  if (info->type == H5L_TYPE_HARD) return 0;
+  snprintf(found, 256, "%s", name);
+  return 1;
+}
+
+int h5_no_links_out(hid_t file, char found[256]) {
+  found[0] = 0;
+  herr_t rc = H5Lvisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, refuse_link, found);
+  if (rc < 0 && !found[0]) snprintf(found, 256, "(the file's links cannot be read)");
+  return rc == 0 ? 0 : -1;
 }

@@ -45,6 +45,13 @@ hid_t h5_group_create(hid_t loc, const char *name);
 hid_t h5_series_create(hid_t loc, const char *name, hid_t type, int rank, const hsize_t *row,
                        const char *units, hsize_t max_rows);
 long h5_series_len(hid_t d);
+/* Open the series name of loc if it is one the writer made: of the rank and
+   rows given, integers or floats, chunked (no external or virtual storage);
+   -1 otherwise. Reads and writes of its rows then fit their buffers. */
+hid_t h5_series_open(hid_t loc, const char *name, int rank, const hsize_t *row, int integer);
+/* 0 if every link in the file is a hard link; -1 with the first other one's
+   name (an external or soft link) in found. */
+int h5_no_links_out(hid_t file, char found[256]);
 int h5_series_write(hid_t d, hid_t memtype, hsize_t at, hsize_t nrows, const void *buf);
 int h5_series_read(hid_t d, hid_t memtype, hsize_t at, hsize_t nrows, void *buf);
 int h5_series_truncate(hid_t d, hsize_t len);
