@@ -10,6 +10,7 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -722,7 +723,83 @@ static void test_null_err(void) {
   free(xdmf);
 }
 
+/* Write one record to path with mode: RL_OK or the refusal's code in err. */
+static int one_record(const char *path, rl_h5_mode mode, rl_err *err) {
+  run r;
+  run_new(&r);
+  rl_h5 *h = rl_h5_create(path, mode, r.sim, NULL, err);
+  int rc = h ? rl_h5_append(h, r.sim, err) : err->code;
+  if (h && rl_h5_close(h, "done", err) != RL_OK && rc == RL_OK) rc = err->code;
+  run_free(&r);
+  return rc;
+}
+
+static long file_size(const char *path) {
+  struct stat st;
+  return stat(path, &st) == 0 ? (long)st.st_size : -1;
+}
+
+/* What a run replaces or writes through: only regular files rodlab wrote, never
+   through a planted symbolic link (in temporary directories: never /dev). */
+static void test_not_ours(void) {
+  char dir[] = "/tmp/test_h5_ours_XXXXXX", away[] = "/tmp/test_h5_away_XXXXXX";
+  char path[96], target[96], part[112];
+  rl_err err;
+  CHECK(mkdtemp(dir) && mkdtemp(away), "mkdtemp");
+  snprintf(target, sizeof target, "%s/precious.txt", away);
+  FILE *t = fopen(target, "w");
+  fputs("not rodlab's\n", t);
+  fclose(t);
+  /* a FIFO named as the output */
+  snprintf(path, sizeof path, "%s/fifo.h5", dir);
+  CHECK(mkfifo(path, 0600) == 0, "mkfifo");
+  CHECK(one_record(path, RL_H5_OVERWRITE, &err) == RL_EIO && strstr(err.msg, "a FIFO"),
+        "overwrite refuses a FIFO: %s", err.msg);
+  struct stat st;
+  CHECK(lstat(path, &st) == 0 && S_ISFIFO(st.st_mode), "the FIFO is left alone");
+  remove(path);
+  /* a symbolic link to a file in another directory */
+  snprintf(path, sizeof path, "%s/link.h5", dir);
+  CHECK(symlink(target, path) == 0, "symlink");
+  CHECK(one_record(path, RL_H5_OVERWRITE, &err) == RL_EIO && strstr(err.msg, "a symbolic link"),
+        "overwrite refuses a symbolic link: %s", err.msg);
+  CHECK(lstat(path, &st) == 0 && S_ISLNK(st.st_mode) && file_size(target) == 13,
+        "the link and its target are left alone");
+  remove(path);
+  /* a regular file rodlab did not write */
+  snprintf(path, sizeof path, "%s/notes.h5", dir);
+  t = fopen(path, "w");
+  fputs("notes\n", t);
+  fclose(t);
+  CHECK(one_record(path, RL_H5_OVERWRITE, &err) == RL_EIO &&
+        strstr(err.msg, "not a file rodlab wrote") && file_size(path) == 6,
+        "overwrite refuses a foreign file: %s", err.msg);
+  remove(path);
+  /* a file rodlab wrote is replaced */
+  snprintf(path, sizeof path, "%s/run.h5", dir);
+  CHECK(one_record(path, RL_H5_NEW, &err) == RL_OK && one_record(path, RL_H5_OVERWRITE, &err) ==
+        RL_OK, "overwrite replaces rodlab's file: %s", err.msg);
+  /* planted path.part and sidecar .part links */
+  snprintf(part, sizeof part, "%s/run.h5.part", dir);
+  CHECK(symlink(target, part) == 0, "symlink .h5.part");
+  CHECK(one_record(path, RL_H5_OVERWRITE, &err) == RL_EIO && file_size(target) == 13,
+        "a planted .h5.part link is not followed: %s", err.msg);
+  remove(part);
+  snprintf(part, sizeof part, "%s/run.xdmf.part", dir);
+  CHECK(symlink(target, part) == 0, "symlink .xdmf.part");
+  CHECK(one_record(path, RL_H5_OVERWRITE, &err) == RL_OK && file_size(target) == 13,
+        "a planted .xdmf.part link is not followed (the sidecar is a warning): %s", err.msg);
+  remove(part);
+  remove(path);
+  snprintf(path, sizeof path, "%s/run.xdmf", dir);
+  remove(path);
+  CHECK(rmdir(dir) == 0, "nothing else left in %s", dir);
+  remove(target);
+  rmdir(away);
+}
+
 int main(void) {
+  test_not_ours();
   test_null_err();
   test_round_trip();
   test_killed();

@@ -31,7 +31,8 @@ static int lock_byte(int fd, off_t at) {
 
 int h5_lock_path(const char *path, int create, int *fd, long *holder) {
   for (;;) {
-    int d = open(path, O_RDWR | O_CLOEXEC | (create ? O_CREAT : 0), 0666);
+    /* never through a symbolic link: a planted path.part must not name a file elsewhere */
+    int d = open(path, O_RDWR | O_CLOEXEC | O_NOFOLLOW | (create ? O_CREAT : 0), 0666);
     if (d < 0) return -1;
     if (lock_byte(d, 0) < 0) {
       int e = errno;

@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <hdf5.h>
@@ -335,6 +336,24 @@ static int refuse_existing(rl_err *err, const char *what) {
                     "(overwrite = true), or continue it (append = true)", what);
 }
 
+static const char *file_kind(mode_t m) {
+  return S_ISLNK(m) ? "a symbolic link" : S_ISDIR(m) ? "a directory" : S_ISFIFO(m) ? "a FIFO"
+         : S_ISCHR(m) || S_ISBLK(m) ? "a device" : S_ISSOCK(m) ? "a socket" : "not a file";
+}
+
+/* Whether path is an HDF5 file with the root attributes every rodlab file has. */
+static int rodlab_wrote(const char *path) {
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS), f = -1;
+  if (fapl >= 0 && H5Pset_file_locking(fapl, 0, 1) >= 0)
+    f = H5Fopen(path, H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl);
+  if (fapl >= 0) H5Pclose(fapl);
+  if (f < 0) return 0;
+  int ours = H5Aexists(f, "rodlab_version") > 0 && H5Aexists(f, "nrods") > 0;
+  H5Fclose(f);
+  rl_h5_detail(NULL, 0); /* a foreign file's errors are not the run's */
+  return ours;
+}
+
 /* A new file at h->path (RL_H5_NEW or RL_H5_OVERWRITE). */
 static int create_new(rl_h5 *h, rl_h5_mode mode, rl_sim *sim, const rl_h5_meta *meta,
                       rl_err *err) {
@@ -354,15 +373,27 @@ static int create_new(rl_h5 *h, rl_h5_mode mode, rl_sim *sim, const rl_h5_meta *
   }
   h->part = part; /* ours now: removed if we fail */
   part = NULL;
-  if (access(path, F_OK) == 0) {
+  struct stat st;
+  if (lstat(path, &st) == 0) {
     if (mode == RL_H5_NEW) {
       refuse_existing(err, path);
+      goto out;
+    }
+    if (!S_ISREG(st.st_mode)) { /* a FIFO, a device, /dev/null: never ours */
+      rl_err_set(err, RL_EIO, "output file '%s' is %s, not a regular file: overwrite = true "
+                 "replaces only files rodlab wrote; it is left alone", path, file_kind(st.st_mode));
       goto out;
     }
     lr = h5_lock_path(path, 0, &old_fd, &holder);
     if (lr == 1 || (lr < 0 && errno != ENOENT)) {
       if (lr == 1) h5_refuse_held(err, path, "written", holder);
       else rl_err_set(err, RL_EIO, "cannot lock output file '%s': %s", path, strerror(errno));
+      goto out;
+    }
+    if (lr == 0 && !rodlab_wrote(path)) {
+      rl_err_set(err, RL_EIO, "output file '%s' is not a file rodlab wrote (an HDF5 file with "
+                 "rodlab_version and nrods at its root): overwrite = true replaces only those; "
+                 "it is left alone", path);
       goto out;
     }
   }

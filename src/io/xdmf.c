@@ -3,6 +3,7 @@
 ** rods as polylines, in a temporal collection; the data stay in the .h5.
 */
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -111,7 +112,10 @@ static void xdmf_rod(FILE *f, const h5_xdmf *h, const char *file, size_t i, long
 int h5_xdmf_write(const h5_xdmf *h, rl_err *err) {
   char *xpath = h5_xdmf_path(h->path);
   char *tmp = xpath ? h5_with_suffix(xpath, strlen(xpath), ".part") : NULL;
-  FILE *f = tmp ? fopen(tmp, "w") : NULL;
+  /* never through a symbolic link planted at the temporary name */
+  int fd = tmp ? open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0666) : -1;
+  FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
+  if (fd >= 0 && !f) close(fd);
   if (!f) {
     rl_err_set(err, RL_EIO, "cannot write the ParaView file of '%s': %s", h->path,
                tmp ? strerror(errno) : "no memory");
