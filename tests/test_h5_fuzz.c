@@ -201,8 +201,9 @@ static void copy_file(const char *from, const char *to) {
 /* A chunked 3-record series replacing name: rows of `rank - 1` dims, of type. */
 static void replace_series(hid_t f, const char *name, int rank, const hsize_t *dims, hid_t type) {
   H5Ldelete(f, name, H5P_DEFAULT);
-  hsize_t maxdims[4] = {H5S_UNLIMITED, dims[1], dims[2], dims[3]}, chunk[4];
-  memcpy(chunk, dims, sizeof chunk);
+  hsize_t maxdims[4] = {H5S_UNLIMITED}, chunk[4];
+  memcpy(chunk, dims, (size_t)rank * sizeof *dims);
+  memcpy(maxdims + 1, dims + 1, (size_t)(rank - 1) * sizeof *dims);
   hid_t space = H5Screate_simple(rank, dims, maxdims), dcpl = H5Pcreate(H5P_DATASET_CREATE);
   H5Pset_chunk(dcpl, rank, chunk);
   hid_t d = H5Dcreate2(f, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
