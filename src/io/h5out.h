@@ -55,13 +55,16 @@ typedef enum rl_h5_mode { RL_H5_NEW, RL_H5_OVERWRITE, RL_H5_APPEND } rl_h5_mode;
 ** file is built beside path (path.part) and renamed into place, so that a
 ** run killed meanwhile leaves no broken file. RL_H5_APPEND checks that the
 ** file was written for the same rods and that the sim is at or past its last
-** record (at it: in the same state, bit for bit, as after sim:restore).
-** NULL on failure, with a message in err.
+** record (at it: in the same state, bit for bit, as after sim:restore);
+** it refuses what rl_h5_restore refuses, and a `record` other than the
+** file's (docs/output.md, "Continuing a file"). RL_H5_OVERWRITE replaces
+** only a regular file rodlab wrote. NULL on failure, with a message in err.
 */
 rl_h5 *rl_h5_create(const char *path, rl_h5_mode mode, rl_sim *sim,
                     const rl_h5_meta *meta, rl_err *err);
-/* Append the sim's current state as one record and flush it. After a failed
-   write every further append fails. */
+/* Append the sim's current state as one record and flush it: RL_OK or an
+   rl_err code (also with err NULL). After a failed write every further
+   append fails. */
 int rl_h5_append(rl_h5 *h, rl_sim *sim, rl_err *err);
 /* Log each rod whose parameters (moduli, Omega, tethers) changed since the
    last call, with the sim's step count: they are in force from that step.
@@ -92,9 +95,12 @@ rl_sink rl_h5_follower_sink(const unsigned *record);
 /*
 ** Put sim in the state of record `record` (0-based; -1: the last) of an
 ** output file: every rod's positions and frames, the step count and time.
-** The sim must hold the same rods: a different rod count, n, ds, mu, eps,
-** dt, or moduli, Omega or tethers other than those in force at the record,
-** is an error that lists what differs; nothing is changed then. *restored
+** The sim must be the one the file was written for (rods, n, ds, the
+** file-scope settings of step/params.h, clamps, /work) with the moduli,
+** Omega and tethers in force at the record: RL_EINVAL listing every
+** difference otherwise; a dataset of another shape or storage, a link out
+** of the file, or a non-finite or non-orthonormal state is RL_EIO naming
+** it. Nothing is changed then. *restored
 ** (may be NULL) is the record restored, from 1; for record -1 of a file
 ** with no complete record (killed before its first), 0: nothing changes,
 ** so the run starts afresh.
