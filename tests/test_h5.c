@@ -775,7 +775,14 @@ static void test_not_ours(void) {
         strstr(err.msg, "not a file rodlab wrote") && file_size(path) == 6,
         "overwrite refuses a foreign file: %s", err.msg);
   remove(path);
-  /* a file rodlab wrote is replaced */
+  /* an empty file (os.tmpname's) and a file rodlab wrote are replaced */
+  snprintf(path, sizeof path, "%s/empty.h5", dir);
+  fclose(fopen(path, "w"));
+  CHECK(one_record(path, RL_H5_OVERWRITE, &err) == RL_OK, "overwrite replaces an empty file: %s",
+        err.msg);
+  remove(path);
+  snprintf(path, sizeof path, "%s/empty.xdmf", dir);
+  remove(path);
   snprintf(path, sizeof path, "%s/run.h5", dir);
   CHECK(one_record(path, RL_H5_NEW, &err) == RL_OK && one_record(path, RL_H5_OVERWRITE, &err) ==
         RL_OK, "overwrite replaces rodlab's file: %s", err.msg);

@@ -390,10 +390,11 @@ static int create_new(rl_h5 *h, rl_h5_mode mode, rl_sim *sim, const rl_h5_meta *
       else rl_err_set(err, RL_EIO, "cannot lock output file '%s': %s", path, strerror(errno));
       goto out;
     }
-    if (lr == 0 && !rodlab_wrote(path)) {
+    /* an empty file holds nothing to lose (os.tmpname's) */
+    if (lr == 0 && st.st_size > 0 && !rodlab_wrote(path)) {
       rl_err_set(err, RL_EIO, "output file '%s' is not a file rodlab wrote (an HDF5 file with "
-                 "rodlab_version and nrods at its root): overwrite = true replaces only those; "
-                 "it is left alone", path);
+                 "rodlab_version and nrods at its root): overwrite = true replaces only those "
+                 "and empty files; it is left alone", path);
       goto out;
     }
   }
