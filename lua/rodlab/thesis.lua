@@ -181,6 +181,22 @@ function thesis.path(outdir, name)
   return outdir .. "/" .. name .. ".h5"
 end
 
+-- A scenario's result table: id, title, its rows for the report, its runs,
+-- their summed wall time, and files: the path of every file it wrote (each
+-- run's HDF5 file, a sweep's results table .h5 and .csv), which the report
+-- draws its figures from.
+function thesis.result(id, title)
+  return { id = id, title = title, rows = {}, runs = {}, wall = 0, files = {} }
+end
+
+-- Adds the run record r to `result`: its wall time and its file r.path.
+function thesis.add_run(result, r)
+  result.runs[#result.runs + 1] = r
+  result.wall = result.wall + r.wall
+  if r.path then result.files[#result.files + 1] = r.path end
+  return r
+end
+
 -- The fields of a row of the reproduction report.
 local row_fields = {
   label = "string", quantity = "string", thesis = "any", ours = "any", where = "string",
@@ -241,12 +257,14 @@ end
 -- The rows of table T against its published counts, from the sweep's
 -- results table t (rodlab.sweep's return value; nil in a process that did
 -- not write it: then nil). Prints them. Returns the scenario's result
--- { id, title, rows, runs, wall, table = t }: runs[i] is the results row of
--- case i with label, value (the printed modulus) and path (its HDF5 file,
--- if the cases wrote one).
+-- { id, title, rows, runs, wall, files, table = t }: runs[i] is the results
+-- row of case i with label, value (the printed modulus) and path (its HDF5
+-- file, if the cases wrote one); files the table's .h5 and .csv, then the
+-- cases' files.
 function thesis.table_result(T, P, t, wall)
   if not t then return nil end
-  local result = { id = T.id, title = T.title, rows = {}, runs = {}, wall = wall, table = t }
+  local result = thesis.result(T.id, T.title)
+  result.wall, result.table, result.files = wall, t, { t.path, t.csv }
   for _, c in ipairs(t.rows) do
     local v = c[T.param]
     local label = string.format("%s = %g", table.concat(T.vary, " = "), v * T.scale)
@@ -262,6 +280,7 @@ function thesis.table_result(T, P, t, wall)
     c.label, c.value = label, v
     c.path = P.outdir ~= "" and P.output .. "/" .. c.name .. ".h5" or nil
     result.runs[#result.runs + 1] = c
+    result.files[#result.files + 1] = c.path
     if done then
       print(string.format("%s  %-22s completed %6d  thesis convention %6d  published %s  E = %.4g %s",
         T.id, label, c.steps, c.thesis_steps, tostring(steps or "-"), c.energy, thesis.units.energy))
@@ -279,7 +298,8 @@ end
 --   helix = { radius, rise } for an Eq. 4.10 start (else straight),
 --   t_end (s), every (steps between samples and output records).
 -- Tracks nodes 1, the middle and the last. Returns the run record with
--- data (thesis.tracker), pos (final positions), vel (final velocities).
+-- data (thesis.tracker), pos (final positions), vel (final velocities) and
+-- path (its HDF5 file; nil if path is "").
 function thesis.shape_run(P, path)
   local opts = { n = P.n, ds = P.ds }
   if P.helix then opts.helix = { radius = P.helix[1], rise = P.helix[2] } end
@@ -295,7 +315,7 @@ function thesis.shape_run(P, path)
   local mid = (P.n + 1) // 2
   local sample, data = thesis.tracker(rod, { 1, mid, P.n })
   local r = thesis.sampled(sim, P.t_end, P.every, sample, path)
-  r.data, r.mid = data, mid
+  r.data, r.mid, r.path = data, mid, path ~= "" and path or nil
   r.pos = rod:positions()
   r.steps, r.t = sim.steps, sim.t
   r.energy = energy_table(sim:energy())

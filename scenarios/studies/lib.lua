@@ -6,6 +6,11 @@ local helix = require("rodlab.helix")
 
 local lib = {}
 
+-- The paths of the files this study wrote (its .md, .dat and .png), in the
+-- order written: the study returns them as result.files. Each script loads
+-- its own lib (dofile), so the list is the script's.
+lib.files = {}
+
 -- The rod length of thesis Tables 4.1/4.9, L = (M - 1) ds = 99 x 0.1 um.
 lib.L = 9.9
 
@@ -188,7 +193,7 @@ end
 -- Write a study's table as Markdown (outdir/id.md) and as whitespace-separated
 -- data for gnuplot (outdir/id.dat, "-" as NaN). columns: { { key =, head =,
 -- fmt = }, ... }; rows: tables keyed by the column keys. Returns the
--- Markdown text.
+-- Markdown text. Both files go to lib.files.
 function lib.write_table(outdir, id, title, columns, rows, notes)
   local md = { "### " .. title, "", "" }
   local head, rule = {}, {}
@@ -222,6 +227,8 @@ function lib.write_table(outdir, id, title, columns, rows, notes)
     f = assert(io.open(outdir .. "/" .. id .. ".dat", "w"))
     f:write(table.concat(dat, "\n"), "\n")
     f:close()
+    table.insert(lib.files, outdir .. "/" .. id .. ".md")
+    table.insert(lib.files, outdir .. "/" .. id .. ".dat")
   end
   io.write(text, "\n")
   return text
@@ -237,7 +244,8 @@ local function sh(s) return "'" .. tostring(s):gsub("'", "'\\''") .. "'" end
 -- right axis) }, ... } by column number; o.xlabel, o.ylabel, o.y2label,
 -- o.title, o.key (default "top left"), o.logx, o.logy, o.logy2 (default true), o.curves (gnuplot
 -- functions of x with their titles: { { "exp(pi*x)", "e^x" } }).
--- Returns the path, or nil if outdir is "" or gnuplot is missing.
+-- Returns the path (also added to lib.files), or nil if outdir is "" or
+-- gnuplot is missing.
 function lib.plot(outdir, id, series, o)
   if outdir == "" then return nil end
   local dat, out = outdir .. "/" .. id .. ".dat", outdir .. "/" .. id .. ".png"
@@ -276,6 +284,7 @@ function lib.plot(outdir, id, series, o)
     return nil
   end
   print("wrote " .. out)
+  table.insert(lib.files, out)
   return out
 end
 

@@ -183,4 +183,5 @@ if #all_cond > 0 and P.outdir ~= "" then
       title = "Sub-ε modes: the mobility's condition number against ε/Δs",
       curves = { { string.format("%.4g*exp(pi*x)", C), string.format("%.2g exp(π ε/Δs)", C) } } })
 end
+result.files = lib.files
 return result

@@ -101,4 +101,5 @@ if want.swims then
     { "n = 100, Δs = 0.1 µm; Sim 1 over periods 3-8 (T = 1.05e-3 s), Sim 8 over periods 20-24 (T = 3.22e-4 s). Negative: towards −z, the direction the wave travels." })
   result.swims = rows
 end
+result.files = lib.files
 return result

@@ -113,4 +113,5 @@ for _, study in ipairs(studies) do
   end
   result.studies[study] = rows
 end
+result.files = lib.files
 return result

@@ -92,4 +92,5 @@ if want.swim then
     { "n = 100, Δs = 0.1 µm, ε = 0.5 µm, Δt = 1e-7 s; periods 20-24." })
   result.swim = rows
 end
+result.files = lib.files
 return result

@@ -16,8 +16,7 @@ local analysis = require("rodlab.analysis")
 local P = thesis.params { t_end = 0.002, distance = 0.1, stiffness = 20, check = 100, outdir = "runs" }
 local kappas = thesis.list("kappas", "5,10,15,30,45")
 local ends = thesis.list("ends", "free,tethered")
-local result = { id = "curvature_contact", title = "Fig. 4.12-4.13, curvature only, with contact",
-                 rows = {}, runs = {}, wall = 0 }
+local result = thesis.result("curvature_contact", "Fig. 4.12-4.13, curvature only, with contact")
 for _, e in ipairs(ends) do
   for _, k in ipairs(kappas) do
     local mu = e == "tethered" and thesis.readings.b.mu or P.mu
@@ -38,10 +37,10 @@ for _, e in ipairs(ends) do
     if path ~= "" then opts.output, opts.every, opts.overwrite = path, 500, true end
     local t0 = rodlab.clock()
     local ok, err = pcall(sim.run, sim, opts)
-    local r = { label = string.format("kappa1 = %g, %s", k, e), name = name, wall = rodlab.clock() - t0,
-                dmin = closest, pos = rod:positions(), energy = sim:energy(), contact_energy = sim:work().contact_energy }
-    result.wall = result.wall + r.wall
-    result.runs[#result.runs + 1] = r
+    local r = { label = string.format("kappa1 = %g, %s", k, e), name = name, kappa = k, ends = e,
+                path = path ~= "" and path or nil, wall = rodlab.clock() - t0, dmin = closest,
+                pos = rod:positions(), energy = sim:energy(), contact_energy = sim:work().contact_energy }
+    thesis.add_run(result, r)
     if not ok then
       r.error = tostring(err)
       result.rows[#result.rows + 1] = thesis.row { label = r.label, quantity = "self-contact with contact forces",

@@ -17,7 +17,7 @@ local defaults = { t_end = 0.002, every = 500, outdir = "runs", gap = 10, contac
 local P = thesis.params(defaults)
 local kappas = thesis.list("kappas", "5,10,15,30,45")
 local ends = thesis.list("ends", "free,tethered")
-local result = { id = "curvature_only", title = "Fig. 4.12-4.13, curvature only", rows = {}, runs = {}, wall = 0 }
+local result = thesis.result("curvature_only", "Fig. 4.12-4.13, curvature only")
 for _, e in ipairs(ends) do
   for _, k in ipairs(kappas) do
     local Q = thesis.with(P, { k1 = k, k2 = 0, k3 = 0 })
@@ -25,9 +25,8 @@ for _, e in ipairs(ends) do
     local name = string.format("curvature_only_%s_k%g", e, k)
     local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
     local label = string.format("kappa1 = %g, %s", k, e)
-    r.label, r.name = label, name
-    result.wall = result.wall + r.wall
-    result.runs[#result.runs + 1] = r
+    r.label, r.name, r.kappa, r.ends = label, name, k, e
+    thesis.add_run(result, r)
     if r.error then
       result.rows[#result.rows + 1] = thesis.row { label = label, quantity = "self-contact", compare = "none",
                                                    note = "stopped: " .. r.error }

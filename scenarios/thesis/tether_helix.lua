@@ -24,8 +24,7 @@ local taus = { [4] = math.pi / 2, [5] = math.pi, [6] = 2 * math.pi }
 local start = { radius = 0.5, rise = 2.5 } -- the Eq. 4.10 start (um), Table 4.8
 local t48, fig48 = published.table_4_8, published.fig_4_8
 
-local result = { id = "tether_helix", title = "Table 4.8, tethered rod started as a helix",
-                 rows = {}, runs = {}, wall = 0 }
+local result = thesis.result("tether_helix", "Table 4.8, tethered rod started as a helix")
 local function row(r) result.rows[#result.rows + 1] = thesis.row(r) end
 
 -- The start itself: handedness of the Eq. 4.10 helix (sign of its torsion)
@@ -53,8 +52,7 @@ for _, c in ipairs(cases) do
     local name = string.format("tether_helix_case%d_%s", c, rd)
     local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
     r.label, r.name = "Case " .. c .. " (" .. rd .. ")", name
-    result.wall = result.wall + r.wall
-    result.runs[#result.runs + 1] = r
+    thesis.add_run(result, r)
     local label = string.format("Case %d, reading (%s)", c, rd)
     if r.error then
       row { label = label, quantity = "run", compare = "none", note = "stopped: " .. r.error }

@@ -30,8 +30,7 @@ local rh = { { 0.5, 5 }, { 0.5, 2.5 }, { 0.05, 1 } }
 local t47, fig411, e3 = published.table_4_7, published.fig_4_11, published.case_3_energy
 local long = P.n == 250 -- Fig. 4.10-4.11
 
-local result = { id = "tether_straight_" .. P.n, title = "Table 4.7, tethered straight rod, M = " .. P.n,
-                 rows = {}, runs = {}, wall = 0 }
+local result = thesis.result("tether_straight_" .. P.n, "Table 4.7, tethered straight rod, M = " .. P.n)
 local function row(r) result.rows[#result.rows + 1] = thesis.row(r) end
 for _, c in ipairs(cases) do
   local kappa, tau = helix.from_rh(rh[c][1], rh[c][2])
@@ -49,8 +48,7 @@ for _, c in ipairs(cases) do
     local name = string.format("tether_straight_n%d_case%d_%s", P.n, c, rd)
     local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
     r.label, r.case, r.reading, r.name = "Case " .. c .. " (" .. rd .. ")", c, rd, name
-    result.wall = result.wall + r.wall
-    result.runs[#result.runs + 1] = r
+    thesis.add_run(result, r)
     local label = string.format("Case %d, reading (%s)", c, rd)
     if r.error then
       row { label = label, quantity = "run", compare = "none", note = "stopped: " .. r.error }

@@ -38,8 +38,8 @@ local change = {
   { rh = true }, { rh = true, sigma = -1000 }, { rh = true, sigma = -2e4 },
 }
 
-local result = { id = "wave_free" .. P.tag, title = "Sims 1-10, free rod, helical bending wave (mu_base = "
-                 .. P.mu_base .. ", (0.5, 2.5) by Eq. " .. P.rh_by .. ")", rows = {}, runs = {}, wall = 0 }
+local result = thesis.result("wave_free" .. P.tag, "Sims 1-10, free rod, helical bending wave (mu_base = "
+                            .. P.mu_base .. ", (0.5, 2.5) by Eq. " .. P.rh_by .. ")")
 local alt = P.rh_by ~= "4.7" and "the other reading of (0.5, 2.5), run to test reading 3" or nil
 local function row(r) result.rows[#result.rows + 1] = thesis.row(r) end
 for _, i in ipairs(sims) do
@@ -57,8 +57,7 @@ for _, i in ipairs(sims) do
         compare = "sig", why = alt }
   local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
   r.label, r.name, r.sim, r.period, r.mu = label, name, i, T, Q.mu
-  result.wall = result.wall + r.wall
-  result.runs[#result.runs + 1] = r
+  thesis.add_run(result, r)
   if r.error then
     row { label = label, quantity = "swimming speed, um/s", thesis = pub.v, where = pub.where, compare = "none",
           note = "stopped: " .. r.error }

@@ -33,8 +33,7 @@ local spec = {
   [15] = { wave = { k25, t25, -1000 } },
   [16] = { wave = { k25, t25, -2e4 }, text = published.sim_16 },
 }
-local result = { id = "wave_tethered", title = "Sims 11-16, tethered rod, helical bending wave",
-                 rows = {}, runs = {}, wall = 0 }
+local result = thesis.result("wave_tethered", "Sims 11-16, tethered rod, helical bending wave")
 local function row(r) result.rows[#result.rows + 1] = thesis.row(r) end
 for _, i in ipairs(sims) do
   local sp, pub = spec[i], published.wave_tethered[i]
@@ -49,8 +48,7 @@ for _, i in ipairs(sims) do
     local r = thesis.shape_run(Q, thesis.path(P.outdir, name))
     local label = string.format("Sim %d, reading (%s)", i, rd)
     r.label, r.name, r.sim, r.reading = label, name, i, rd
-    result.wall = result.wall + r.wall
-    result.runs[#result.runs + 1] = r
+    thesis.add_run(result, r)
     if r.error then
       row { label = label, quantity = "run", compare = "none", note = "stopped: " .. r.error }
     else

@@ -27,7 +27,7 @@ local spec = {
   { wave = { k3, t3, -100 }, what = "(0.1, 1.5), sigma = -100" },
 }
 local t412 = published.table_4_12
-local result = { id = "wave_viscous", title = "Table 4.12, mu = 8.9e-5", rows = {}, runs = {}, wall = 0 }
+local result = thesis.result("wave_viscous", "Table 4.12, mu = 8.9e-5")
 local function row(r) result.rows[#result.rows + 1] = thesis.row(r) end
 for _, i in ipairs(which) do
   local sp = spec[i]
@@ -35,8 +35,7 @@ for _, i in ipairs(which) do
   local r = thesis.shape_run(Q, thesis.path(P.outdir, "wave_viscous_row" .. i))
   local label = "Table 4.12 " .. sp.what
   r.label = label
-  result.wall = result.wall + r.wall
-  result.runs[#result.runs + 1] = r
+  thesis.add_run(result, r)
   if r.error then
     row { label = label, quantity = "run", compare = "none", note = r.error }
   else
