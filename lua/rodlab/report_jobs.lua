@@ -54,6 +54,10 @@ jobs.sections = { "table_4_3", "table_4_4", "table_4_5", "table_4_6", "tether150
                   "tether_helix", "curvature_only", "curvature_contact", "wave_mu8", "wave_mu7", "wave_rest",
                   "wave_rp", "sim9", "wave_viscous", "wave_teth", "wave_teth15", "sim14" }
 
+-- The readings, in the report's order: each is a function of
+-- rodlab.report_readings (its data) and a section of rodlab.report_text.
+jobs.readings = { "viscosity", "tether", "helix", "a3" }
+
 -- Fig. 4.4: the energy of each case of a table's sweep, one plot of the
 -- total and one of the varied modulus' component: the job, the legend of
 -- a case (its printed value) and the component.

@@ -1,15 +1,42 @@
 -- `rodlab report --quick` as a test: the quick subset runs (about 1-2 min on
 -- 2 cores), writes a report into this directory, and every Table 4.3-4.6
 -- row appears in it with a verdict, its count that of the table's sweep.
+-- The report's data file renders again, by report.render and by `rodlab
+-- report --render-only`, into the same report byte for byte.
 local report = require("rodlab.report")
 local published = require("rodlab.published")
 local T = require("rodlab.testing").new("test_scenarios_report")
 
-local out = report.run { mode = "quick", output = "REPRODUCTION_quick.md", figdir = "figures_quick",
-                         rundir = "runs_quick" }
-local f = assert(io.open(out, "r"))
-local text = f:read("a")
-f:close()
+local out, datafile = report.run { mode = "quick", output = "REPRODUCTION_quick.md", figdir = "figures_quick",
+                                   rundir = "runs_quick", data = "REPRODUCTION_quick-data.lua" }
+local function read(path)
+  local f <close> = io.open(path, "r")
+  return f and f:read("a")
+end
+local text = read(out)
+T.check(datafile == "REPRODUCTION_quick-data.lua" and read(datafile) ~= nil, "the data file is written")
+
+-- render again, from the data file alone, with the Lua call and the command line
+T.check(read(report.render(datafile, "REPRODUCTION_quick_again.md")) == text,
+  "report.render of the data file gives the same report")
+local cmd = string.format("'%s' report --render-only %s -o REPRODUCTION_quick_cli.md >/dev/null", arg[-2], datafile)
+T.check(os.execute(cmd) and read("REPRODUCTION_quick_cli.md") == text,
+  "rodlab report --render-only gives the same report: " .. cmd)
+local data = report.load(datafile)
+-- the figures come from the files the scenarios returned, and every file they returned exists
+local files, missing = 0, {}
+for _, j in ipairs(data.jobs) do
+  for _, path in ipairs(j.files or {}) do
+    files = files + 1
+    if not read(path) then missing[#missing + 1] = path end
+  end
+end
+T.check(files > 0 and #missing == 0, files .. " files returned by the scenarios, missing: " .. table.concat(missing, ", "))
+local drawn = {}
+for _, fig in ipairs(data.figures) do drawn[fig.name] = read("figures_quick/" .. fig.name .. ".png") ~= nil end
+T.check(drawn.fig4_20_sim8_z and drawn.fig4_12_k15_free_contact and drawn.fig4_1_shape,
+  "the figures of runs the quick report made are drawn from their returned files")
+T.check(drawn.fig4_7_case2 == nil and drawn.fig4_25_sim14_b == nil, "no figure of a run the quick report left out")
 local rows, reproduced = 0, 0
 for line in text:gmatch("[^\n]+") do
   if line:match("steps to E <=") then

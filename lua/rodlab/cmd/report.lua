@@ -33,7 +33,12 @@ if opts.data then
   for _, o in ipairs { "mode", "figdir", "rundir" } do
     if opts[o] then usage_error("report: --render-only runs nothing: it takes only -o") end
   end
-  print("wrote " .. report.render(opts.data, opts.output))
+  local ok, out = pcall(report.render, opts.data, opts.output)
+  if not ok then
+    io.stderr:write("rodlab: report: --render-only: ", tostring(out), "\n")
+    os.exit(1)
+  end
+  print("wrote " .. out)
 else
   print("wrote " .. (report.run(opts)))
 end
