@@ -11,8 +11,11 @@
 -- Every string that reaches gnuplot from a file (script path, parameters,
 -- file names, labels) goes through plot.quote: gnuplot runs no command and
 -- expands nothing inside single quotes, and titles are drawn noenhanced.
+-- The output name is checked first (plot.output_problem): gnuplot pipes
+-- its output to a command if the name starts with '|'.
 local rodlab = require("rodlab")
 local analysis = require("rodlab.analysis")
+local outfile = require("rodlab.outfile")
 local plot = {}
 
 -- A gnuplot string literal of s: single-quoted (gnuplot does no backquote
@@ -36,6 +39,21 @@ plot.formats = {
 -- The terminal for an output path, by its extension, or nil.
 function plot.terminal(out)
   return plot.formats[tostring(out):match("%.(%w+)$")]
+end
+
+-- nil if out can be gnuplot's output, else why not ("'NAME' must ..."): a
+-- file name (rodlab.check_path: no NUL byte; under --sandbox, under the
+-- working directory) ending in .png or .svg, not starting with '|' (gnuplot
+-- would run the rest as a shell command) and without control characters (a
+-- newline would end gnuplot's command; plot.quote would change the name).
+function plot.output_problem(out)
+  if type(out) ~= "string" then return "must be a file name, got " .. type(out) end
+  local ok, why = rodlab.check_path(out)
+  if not ok then return why end
+  local name = "'" .. out .. "' "
+  if out:find("^%s*|") then return name .. "must be a file name, not a command ('|' first)" end
+  if out:find("%c") then return name .. "must be a file name without control characters (newline, tab)" end
+  if not plot.terminal(out) then return name .. "must end in .png or .svg" end
 end
 
 -- The kinds of plot in the order `rodlab plot --help` lists them: what each
@@ -86,7 +104,8 @@ local function open(file)
 end
 
 -- The rods of a file, from its groups /rod1, /rod2, ...: { k =, group =,
--- n =, attrs = } each, n from the attribute or the positions' size.
+-- n =, attrs = } each, n from the positions' shape (which must agree with
+-- the attribute, if there is one).
 local function rods_in(f)
   local names, kinds = f:list("/")
   local rods = {}
@@ -97,7 +116,13 @@ local function rods_in(f)
   table.sort(rods, function(a, b) return a.k < b.k end)
   for _, r in ipairs(rods) do
     r.attrs = f:attrs(r.group)
-    r.n = r.attrs.n or select(2, f:read(r.group .. "/positions"))[2]
+    local n = outfile.attr(f, r.attrs, r.group, "n", "integer")
+    r.n = outfile.shape(f, r.group .. "/positions", { false, false, 3 })[2]
+    if n and n ~= r.n then
+      error(string.format("attribute 'n' of '%s' in '%s' is %d, but dataset '%s/positions' has %d nodes", r.group,
+        f:path(), n, r.group, r.n), 0)
+    end
+    if r.n < 1 then error(string.format("dataset '%s/positions' in '%s' has no nodes", r.group, f:path()), 0) end
   end
   return rods
 end
@@ -165,7 +190,8 @@ local function problem(files, kind, opts)
   local chosen = {}
   for i, f in ipairs(files) do
     local rods = rods_in(f)
-    if #rods == 0 then return string.format("%s: %s has no rod groups (/rod1, ...)", fn, f:path()) end
+    if #rods == 0 then error(string.format("%s: %s has no rod groups (/rod1, ...)", fn, f:path()), 0) end
+    outfile.time(f)
     if opts.rod then
       local found
       for _, r in ipairs(rods) do if r.k == opts.rod then found = r end end
@@ -217,9 +243,8 @@ end
 -- handles, the value to close (open_all) and the rods to plot of each file;
 -- for one file, its handle and rods.
 local function prepare(kind, files, out, opts)
-  if not plot.terminal(out) then
-    error(string.format("plot.%s: output '%s' must end in .png or .svg", kind, tostring(out)), 3)
-  end
+  local bad = plot.output_problem(out)
+  if bad then error(string.format("plot.%s: output %s", kind, bad), 3) end
   local one = type(files) ~= "table"
   local handles, owned = open_all(one and { files } or files)
   local msg, rods = problem(handles, kind, opts)
@@ -234,8 +259,9 @@ end
 -- Run gnuplot on a script with inline data blocks ($name << EOD); its
 -- messages become the error if it fails, and go to stderr if it warns.
 local function gnuplot(out, blocks, commands)
+  local bad = plot.output_problem(out)
+  if bad then error("plot: output " .. bad, 2) end
   local term = plot.terminal(out)
-  if not term then error("plot: output '" .. tostring(out) .. "' must end in .png or .svg", 2) end
   local path = os.tmpname()
   do
     local f <close> = assert(io.open(path, "w"))
@@ -345,9 +371,9 @@ function plot.energy(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("energy", file, out, opts)
   local base = opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/"
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local series = {}
-  for i, n in ipairs(COMPONENTS) do series[i] = f:read(base .. n) end
+  for i, n in ipairs(COMPONENTS) do series[i] = outfile.need(f, base .. n, { #t }) end
   local cmd = { "set xlabel 'time t (s)'", "set ylabel " .. energy_label(f, "energy"),
                 "set title " .. title(f, rods) .. " noenhanced", "set key below", "set grid" }
   if not opts.linear then
@@ -376,10 +402,10 @@ function plot.nodes(file, out, opts)
   local f, owned <close>, rods = prepare("nodes", file, out, opts)
   local axis = opts.axis or "x"
   local c = ({ x = 1, y = 2, z = 3 })[axis]
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local blocks, parts = {}, {}
   for _, r in ipairs(rods) do
-    local P = f:read(r.group .. "/positions")
+    local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
     local columns = {}
     local nodes = opts.nodes or { 1, (r.n + 1) // 2, r.n }
     for i, k in ipairs(nodes) do
@@ -402,11 +428,11 @@ end
 function plot.waveform(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("waveform", file, out, opts)
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local blocks, parts = {}, {}
   local lo, hi = { math.huge, math.huge }, { -math.huge, -math.huge }
   for _, r in ipairs(rods) do
-    local P = f:read(r.group .. "/positions")
+    local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
     for _, rec in ipairs(records(t, opts.times)) do
       local lines = {}
       for k = 1, #P[rec] do
@@ -432,11 +458,11 @@ end
 function plot.curvature(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("curvature", file, out, opts)
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local recs = opts.times and records(t, opts.times) or { #t }
   local blocks, parts = {}, {}
   for _, r in ipairs(rods) do
-    local P = f:read(r.group .. "/positions")
+    local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
     for _, rec in ipairs(recs) do
       local s, k = analysis.curvature(P[rec])
       local lines = {}
@@ -459,7 +485,7 @@ end
 function plot.shape(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("shape", file, out, opts)
-  local t = f:read("/time")
+  local t = outfile.time(f)
   local rec = opts.time and record_at(t, opts.time) or #t
   local vmax, lo, hi = 0, { math.huge, math.huge, math.huge }, { -math.huge, -math.huge, -math.huge }
   local function extend(p)
@@ -467,15 +493,16 @@ function plot.shape(file, out, opts)
   end
   local shapes, anchors = {}, {}
   for i, r in ipairs(rods) do
-    local pos = f:read(r.group .. "/positions")[rec]
-    local vel = f:read(r.group .. "/velocities")[rec]
+    local pos = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })[rec]
+    local vel = outfile.need(f, r.group .. "/velocities", { #t, r.n, 3 })[rec]
     shapes[i] = { rod = r, pos = pos, vel = vel }
     for k = 1, #pos do
       vmax = math.max(vmax, math.sqrt(vel[k][1] ^ 2 + vel[k][2] ^ 2 + vel[k][3] ^ 2))
       extend(pos[k])
     end
-    local a = r.attrs.tether_anchor
-    for j = 1, (r.attrs.ntethers or 0) do
+    local nt = outfile.attr(f, r.attrs, r.group, "ntethers", "integer") or 0
+    local a = nt > 0 and outfile.need_attr(f, r.attrs, r.group, "tether_anchor", "numbers", 3 * nt)
+    for j = 1, nt do
       local p = { a[3 * j - 2], a[3 * j - 1], a[3 * j] }
       anchors[#anchors + 1] = string.format("%.9g %.9g %.9g", p[1], p[2], p[3])
       extend(p)
@@ -533,8 +560,8 @@ function plot.compare(files, out, opts)
     if analysis.units(f) ~= analysis.units(handles[1]) then
       error(string.format("plot.compare: %s and %s are in different unit systems", handles[1]:path(), f:path()), 2)
     end
-    local t = f:read("/time")
-    local e = f:read((opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/") .. what)
+    local t = outfile.time(f)
+    local e = outfile.need(f, (opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/") .. what, { #t })
     blocks[i] = { name = "C" .. i, lines = series_lines(t, { e }) }
     local label = opts.labels and opts.labels[i] or tostring(f:path()):match("([^/]*)$")
     parts[i] = string.format("$C%d with lines lw 2 title %s noenhanced", i, plot.quote(label))
@@ -545,9 +572,6 @@ function plot.compare(files, out, opts)
     opts.linear and "" or LOG_Y, "plot " .. table.concat(parts, ", ") }, "\n"))
 end
 
--- A list attribute of one clamp or several, as a list.
-local function as_list(v) return type(v) == "table" and v or { v } end
-
 -- The fluid velocity in a plane through the rods at the record nearest
 -- opts.time (default the last): arrows of its in-plane part on a grid,
 -- coloured by its magnitude, with the rods' projections. The flow is that of
@@ -557,10 +581,9 @@ function plot.flow(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("flow", file, out, opts)
   local a = f:attrs("/")
-  if type(a.mu) ~= "number" or type(a.eps) ~= "number" then
-    error("plot.flow: " .. f:path() .. " has no mu and eps attributes", 2)
-  end
-  local t = f:read("/time")
+  outfile.need_attr(f, a, "/", "mu", "number")
+  outfile.need_attr(f, a, "/", "eps", "number")
+  local t = outfile.time(f)
   local rec = opts.time and record_at(t, opts.time) or #t
   local nodes, forces, torques, shapes, pos_of = {}, {}, {}, {}, {}
   for i, r in ipairs(rods) do
@@ -569,18 +592,26 @@ function plot.flow(file, out, opts)
       error(string.format("plot.flow: %s has no %s/forces: write the run with sim:run{ ..., record = { \"forces\" } }",
         f:path(), r.group), 2)
     end
-    local pos = f:read(r.group .. "/positions")[rec]
-    local g, m = f:read(r.group .. "/forces")[rec], f:read(r.group .. "/torques")[rec]
+    local shape = { #t, r.n, 3 }
+    local pos = outfile.need(f, r.group .. "/positions", shape)[rec]
+    local g, m = outfile.need(f, r.group .. "/forces", shape)[rec], outfile.need(f, r.group .. "/torques", shape)[rec]
     shapes[i], pos_of[r.k] = pos, pos
     for k = 1, #pos do nodes[#nodes + 1], forces[#forces + 1], torques[#torques + 1] = pos[k], g[k], m[k] end
   end
   local _, top = f:list("/")
   if top.reactions == "group" then
     local ra = f:attrs("/reactions")
-    local rf, rt = f:read("/reactions/force")[rec], f:read("/reactions/torque")[rec]
-    local rr, rn = as_list(ra.rod), as_list(ra.node)
+    local rr = outfile.need_attr(f, ra, "/reactions", "rod", "integers")
+    local rn = outfile.need_attr(f, ra, "/reactions", "node", "integers", #rr)
+    local rf = outfile.need(f, "/reactions/force", { #t, #rr, 3 })[rec]
+    local rt = outfile.need(f, "/reactions/torque", { #t, #rr, 3 })[rec]
     for q = 1, #rf do
-      nodes[#nodes + 1] = pos_of[rr[q]][rn[q]]
+      -- a clamp on a rod not drawn still acts on the fluid
+      local at = pos_of[rr[q]] or outfile.need(f, "/rod" .. rr[q] .. "/positions", { #t, false, 3 })[rec]
+      if not at[rn[q]] then
+        error(string.format("attribute 'node' of '/reactions' in '%s': rod %d has no node %d", f:path(), rr[q], rn[q]), 0)
+      end
+      nodes[#nodes + 1] = at[rn[q]]
       forces[#forces + 1], torques[#torques + 1] = rf[q], rt[q]
     end
   end
@@ -629,7 +660,8 @@ function plot.flow(file, out, opts)
       plot.quote(#rods > 1 and "rod " .. rods[i].k or "rod"))
   end
   local ax = { "x", "y", "z" }
-  local unit = f:attrs("/rod" .. rods[1].k .. "/velocities").units or "um/s"
+  local vel = "/rod" .. rods[1].k .. "/velocities"
+  local unit = outfile.attr(f, f:attrs(vel), vel, "units", "string") or "um/s"
   return gnuplot(out, blocks, table.concat({
     string.format("set xlabel '%s (µm)'", ax[i1]), string.format("set ylabel '%s (µm)'", ax[i2]),
     "set size ratio -1", "set key below",

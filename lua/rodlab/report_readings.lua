@@ -4,6 +4,7 @@
 -- comparisons between runs as rows, and the runs the report makes itself
 -- (Fig. 4.2/4.3's relaxation, Table 4.4's bisection). Nothing here writes
 -- prose: rodlab.report renders what these return with rodlab.report_text.
+local rodlab = require("rodlab")
 local analysis = require("rodlab.analysis")
 local helix = require("rodlab.helix")
 local thesis = require("rodlab.thesis")
@@ -203,7 +204,7 @@ function readings.tether(R)
   local want = published.case_3_energy
   local S, mu = thesis.readings.a.S, thesis.readings.b.mu
   local d = { want = want, S = S, mu = mu, S_b = thesis.readings.b.S, cases = {},
-              stability = thesis.standard.dt * S / (4 * math.pi * mu * thesis.standard.eps) }
+              stability = thesis.standard.dt * S * rodlab.self_mobility(mu, thesis.standard.eps) }
   local best, by = math.huge, {}
   for _, rd in ipairs { "a", "b", "a8" } do
     local runs = rd == "a8" and runs_of(R, "tether150_a8") or R.tether150.runs

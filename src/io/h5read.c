@@ -4,11 +4,13 @@
 ** file reaches no other file: external links, external storage, virtual
 ** datasets and filter plugins are refused.
 */
+#include <errno.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <hdf5.h>
 
@@ -248,6 +250,17 @@ rl_h5file *rl_h5file_open(const char *path, rl_err *err) {
   }
   memcpy(f->path, path, len + 1);
   f->elink[0] = '\0';
+  /* HDF5 would wait on a FIFO, and reports a directory by its read error */
+  struct stat st;
+  int found = stat(path, &st) == 0;
+  if (!found || !S_ISREG(st.st_mode)) {
+    if (!found && errno == ENOENT) rl_err_set(err, RL_EIO, "no file '%s'", path);
+    else if (!found) rl_err_set(err, RL_EIO, "cannot open '%s': %s", path, strerror(errno));
+    else if (S_ISDIR(st.st_mode)) rl_err_set(err, RL_EIO, "'%s' is a directory, not an HDF5 file", path);
+    else rl_err_set(err, RL_EIO, "'%s' is not a regular file", path);
+    free(f);
+    return NULL;
+  }
   htri_t is = H5Fis_hdf5(path);
   if (is <= 0) {
     if (is == 0) rl_err_set(err, RL_EIO, "'%s' is not an HDF5 file", path);
@@ -439,6 +452,55 @@ static int fits_in_memory(int rank, const hsize_t *dims) {
   return 1;
 }
 
+/*
+** Whether the file stores the claimed values of dataset d: a shape costs
+** nothing to claim (a chunked dataset's chunks are written when they get
+** values, a contiguous one's storage when it is written), and HDF5 hands
+** out its fill value for what is not stored. Values stored are at most the
+** storage's bytes over the type's size (contiguous, compact) or the
+** allocated chunks times the values of a chunk (chunked, whatever its
+** filters). A chunked dataset may claim one chunk more, of at most
+** UNSTORED_MAX values: the one a killed run was writing.
+*/
+#define UNSTORED_MAX ((hsize_t)1 << 17)
+
+static int stored(rl_h5file *f, hid_t d, hid_t type, hid_t space, const char *path,
+                  hsize_t claimed, rl_err *err) {
+  if (claimed == 0) return 0;
+  hid_t dcpl = H5Dget_create_plist(d);
+  H5D_layout_t layout = dcpl < 0 ? H5D_LAYOUT_ERROR : H5Pget_layout(dcpl);
+  hsize_t held = 0, chunk[H5S_MAX_RANK], nchunks;
+  int rc = 0;
+  if (layout == H5D_CHUNKED) {
+    int r = H5Pget_chunk(dcpl, H5S_MAX_RANK, chunk);
+    hsize_t per_chunk = 1;
+    for (int i = 0; i < r; i++) per_chunk *= chunk[i]; /* HDF5 caps a chunk at 4 GiB */
+    /* no overflow: each of the chunks counted is in the file */
+    if (r < 0 || H5Dget_num_chunks(d, space, &nchunks) < 0) rc = -1;
+    else held = nchunks * per_chunk + (per_chunk < UNSTORED_MAX ? per_chunk : UNSTORED_MAX);
+  } else if (layout == H5D_CONTIGUOUS || layout == H5D_COMPACT) {
+    size_t size = H5Tget_size(type);
+    held = size ? H5Dget_storage_size(d) / size : 0;
+  } else {
+    rc = -1;
+  }
+  if (dcpl >= 0) H5Pclose(dcpl);
+  if (rc < 0) return rl_h5_fail(err, f->path, "cannot read the storage of '%s'", path);
+  if (claimed > held) {
+    rl_err_set(err, RL_EIO, "dataset '%s' in '%s' claims %llu values but stores at most %llu: "
+               "not read", path, f->path, (unsigned long long)claimed, (unsigned long long)held);
+    return -1;
+  }
+  return 0;
+}
+
+/* The product of the dims (fits_in_memory checked that it does not wrap). */
+static hsize_t npoints(int rank, const hsize_t *dims) {
+  hsize_t n = 1;
+  for (int i = 0; i < rank; i++) n *= dims[i];
+  return n;
+}
+
 int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
                    size_t dims[RL_H5_MAXRANK], rl_err *err) {
   hid_t d = open_kind(f, dataset, H5I_DATASET, "dataset", err);
@@ -458,6 +520,8 @@ int rl_h5file_dims(rl_h5file *f, const char *dataset, int *rank,
   else if (!fits_in_memory(r, h))
     rl_err_set(err, RL_EIO, "dataset '%s' in '%s' has more values than memory can hold",
                dataset, f->path);
+  else if (stored(f, d, type, space, dataset, npoints(r, h), err) < 0)
+    ;
   else {
     *rank = r;
     for (int i = 0; i < r; i++) dims[i] = (size_t)h[i];
@@ -550,6 +614,7 @@ int rl_h5file_strings(rl_h5file *f, const char *dataset, char *text, size_t text
                f->path, STRINGS_MAX);
     goto done;
   }
+  if (stored(f, d, type, space, dataset, dim, err) < 0) goto done;
   *n = (size_t)dim;
   if (dim == 0) {
     rc = 0;
@@ -583,6 +648,90 @@ done:
   H5Dclose(d);
   return rc;
 }
+
+/*
+** {==================================================================
+** Names in one pass
+** ===================================================================
+**
+** rl_h5file_member and rl_h5file_attr_name look their name up by index,
+** and HDF5 sorts every name of the group or object for each lookup: 3000
+** parameters listed one by one cost 3000 sorts. These list all names (and
+** kinds) in one walk over the names in order.
+*/
+
+typedef struct name_walk {
+  rl_h5file *f;
+  char *text;
+  size_t text_cap, *ends, ends_cap, n, total;
+  int *kinds;
+  int failed; /* a capacity or size limit was exceeded */
+} name_walk;
+
+static int walk_put(name_walk *w, const char *name) {
+  if (put_string(name, STRINGS_MAX, w->n, w->text, w->text_cap, w->ends, w->ends_cap,
+                 &w->total) < 0) {
+    w->failed = 1;
+    return -1;
+  }
+  w->n++;
+  return 0;
+}
+
+/* H5Literate's callback: the name and, if asked for, what it links to
+   (RL_H5_OTHER for a dangling or an external link, which is not followed). */
+static herr_t walk_link(hid_t g, const char *name, const H5L_info_t *info, void *ud) {
+  name_walk *w = ud;
+  if (w->text && w->kinds && w->n < w->ends_cap) {
+    hid_t o = H5Oopen(g, name, w->f->lapl);
+    H5I_type_t t = o < 0 ? H5I_BADID : H5Iget_type(o);
+    w->kinds[w->n] = t == H5I_GROUP ? RL_H5_GROUP : t == H5I_DATASET ? RL_H5_DATASET : RL_H5_OTHER;
+    if (o >= 0) H5Oclose(o);
+  }
+  return walk_put(w, name) < 0 ? -1 : 0;
+}
+
+static herr_t walk_attr(hid_t loc, const char *name, const H5A_info_t *info, void *ud) {
+  return walk_put(ud, name) < 0 ? -1 : 0;
+}
+
+static int walk_names(rl_h5file *f, const char *obj, int links, char *text, size_t text_cap,
+                      size_t *ends, int *kinds, size_t ends_cap, size_t *n, size_t *total,
+                      rl_err *err) {
+  hid_t o = links ? open_kind(f, obj, H5I_GROUP, "group", err)
+                  : open_object(f, obj, "object", err);
+  if (o < 0) return -1;
+  name_walk w = {f, text, text_cap, ends, ends_cap, 0, 0, kinds, 0};
+  hsize_t idx = 0;
+  herr_t rc = links ? H5Literate(o, H5_INDEX_NAME, H5_ITER_INC, &idx, walk_link, &w)
+                    : H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_INC, &idx, walk_attr, &w);
+  H5Oclose(o);
+  const char *what = links ? "members" : "attributes";
+  if (w.failed) {
+    rl_h5_detail(NULL, 0);
+    rl_err_set(err, RL_EIO, "the names of the %s of '%s' in '%s' %s", what, obj, f->path,
+               text ? "changed while they were read" : "take more than 1 GiB");
+    return -1;
+  }
+  if (rc < 0) return rl_h5_fail(err, f->path, "cannot list the %s of '%s'", what, obj);
+  rl_h5_detail(NULL, 0); /* a link not followed is a kind, not an error */
+  *n = w.n;
+  *total = w.total;
+  return 0;
+}
+
+int rl_h5file_member_names(rl_h5file *f, const char *group, char *text, size_t text_cap,
+                           size_t *ends, int *kinds, size_t ends_cap, size_t *n, size_t *total,
+                           rl_err *err) {
+  return walk_names(f, group, 1, text, text_cap, ends, kinds, ends_cap, n, total, err);
+}
+
+int rl_h5file_attr_names(rl_h5file *f, const char *obj, char *text, size_t text_cap,
+                         size_t *ends, size_t ends_cap, size_t *n, size_t *total, rl_err *err) {
+  return walk_names(f, obj, 0, text, text_cap, ends, NULL, ends_cap, n, total, err);
+}
+
+/* }================================================================== */
 
 /* Attributes. */
 

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "kernel/dense.h"
 #include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "step/params.h"
@@ -520,7 +521,7 @@ int rl_sim_mobility_condition(rl_sim *sim, double *cond, double *lmin, double *l
   double *K = malloc(N * N * sizeof *K), lo, hi;
   if (!K) return rl_err_set(err, RL_ENOMEM, "no memory for the mobility of %zu nodes", sim->nodes);
   rl_mobility_matrix(sim->nodes, sim->x, sim->p.eps, K);
-  rc = rl_sym_extreme_eigenvalues(N, K, &lo, &hi, err);
+  rc = rl_dense_sym_extremes(N, K, &lo, &hi, err);
   free(K);
   if (rc) return rc;
   /* the entries' own rounding moves eigenvalues by ~1e-16 hi: below 1e-15 hi
@@ -539,8 +540,8 @@ static const char *const mode_names[5] = {"bending", "twist", "shear", "stretch"
    spring of the model is stiffest for forward Euler. */
 static int a_priori(const rl_sim *sim, double dt, double *value) {
   const rl_sim_params *p = &sim->p;
-  double mob = 1.0 / (4 * RL_PI * p->mu * p->eps);                    /* M18 */
-  double rmob = 5.0 / (16 * RL_PI * p->mu * p->eps * p->eps * p->eps); /* M18 */
+  double mob = rl_stokes_self_mobility(p->mu, p->eps);             /* M18 */
+  double rmob = rl_stokes_self_rotational_mobility(p->mu, p->eps); /* M18 */
   double v[5] = {0, 0, 0, 0, 0};
   for (size_t i = 0; i < sim->nrods; i++) {
     const rl_rod *rod = sim->rods[i];
