@@ -14,36 +14,22 @@
 #include <unistd.h>
 
 #include "io/h5lock.h"
+#include "util/lock.h"
 
 /* A writer locks byte 0 of the file, and byte PID_AT + its pid, which another
    process finds with F_OFD_GETLK: an open file description lock has no pid. */
 #define PID_AT ((off_t)1 << 40)
-
-static int lock_byte(int fd, off_t at) {
-  struct flock fl;
-  memset(&fl, 0, sizeof fl);
-  fl.l_type = F_WRLCK;
-  fl.l_whence = SEEK_SET;
-  fl.l_start = at;
-  fl.l_len = 1;
-  return fcntl(fd, F_OFD_SETLK, &fl);
-}
 
 int h5_lock_path(const char *path, int create, int *fd, long *holder) {
   for (;;) {
     /* never through a symbolic link: a planted path.part must not name a file elsewhere */
     int d = open(path, O_RDWR | O_CLOEXEC | O_NOFOLLOW | (create ? O_CREAT : 0), 0666);
     if (d < 0) return -1;
-    if (lock_byte(d, 0) < 0) {
+    if (rl_lock_range(d, F_WRLCK, 0, 1, 0) < 0) {
       int e = errno;
       if (e == EAGAIN || e == EACCES) {
-        struct flock q;
-        memset(&q, 0, sizeof q);
-        q.l_type = F_WRLCK;
-        q.l_whence = SEEK_SET;
-        q.l_start = PID_AT; /* l_len 0: to the end, and beyond */
-        *holder = fcntl(d, F_OFD_GETLK, &q) == 0 && q.l_type != F_UNLCK
-                      ? (long)(q.l_start - PID_AT) : 0;
+        long long h = rl_lock_holder(d, PID_AT, 0); /* to the end, and beyond */
+        *holder = h < 0 ? 0 : (long)(h - PID_AT);
         close(d);
         return 1;
       }
@@ -51,7 +37,7 @@ int h5_lock_path(const char *path, int create, int *fd, long *holder) {
       errno = e;
       return -1;
     }
-    lock_byte(d, PID_AT + getpid()); /* only names the holder */
+    rl_lock_range(d, F_WRLCK, PID_AT + getpid(), 1, 0); /* only names the holder */
     struct stat a, b;
     if (fstat(d, &a) == 0 && stat(path, &b) == 0 && a.st_dev == b.st_dev &&
         a.st_ino == b.st_ino) {

@@ -9,6 +9,16 @@
 
 #include "util/err.h"
 
+/* The two steps every lock of rodlab is made of (this file's run locks and
+   the HDF5 writer's, io/h5lock.c), on open file description locks, which
+   go with the descriptor whatever else the process opens or closes:
+   rl_lock_range sets (type F_RDLCK, F_WRLCK or F_UNLCK) the bytes
+   [at, at + len) (len 0: to the end), waiting if wait; 0 or -1 with errno.
+   rl_lock_holder gives the first byte of [at, at + len) that another
+   description holds a lock on, or -1 if none. */
+int rl_lock_range(int fd, short type, long long at, long long len, int wait);
+long long rl_lock_holder(int fd, long long at, long long len);
+
 #define RL_LOCK_MAX_RUN ((long long)1 << 40)
 
 /*
