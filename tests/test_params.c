@@ -51,9 +51,9 @@ int main(void) {
   CHECK(rl_param_lookup_name(units, "SI", &v, &e) == RL_EINVAL && has(&e, "got 'SI'"), "%s", e.msg);
   char buf[64];
   p.method = RL_BDF;
-  rl_param_format(rl_param_find(S, "method"), &p, buf, sizeof buf);
-  CHECK(strcmp(buf, "bdf") == 0, "format %s", buf);
-  rl_param_format(rtol, &p, buf, sizeof buf);
+  rl_param_format(rl_param_find(S, "method"), p.method, buf, sizeof buf);
+  CHECK(strcmp(buf, "\"bdf\"") == 0, "format %s", buf);
+  rl_param_format(rtol, p.rtol, buf, sizeof buf);
   CHECK(strcmp(buf, "9.9999999999999995e-07") == 0, "format %s", buf);
   /* every entry's default is in its range, or a zero meaning none */
   for (size_t i = 0; i < S->n; i++) {

@@ -241,13 +241,6 @@ static void param_attr_name(char *buf, size_t len, size_t set, const rl_param *e
   snprintf(buf, len, "%s%s", param_sets[set].prefix, e->key);
 }
 
-/* The value of e as its attribute holds it, in text: "\"bdf\"", "5", %.17g. */
-static void param_text(char *buf, size_t len, const rl_param *e, double v) {
-  if (e->type == RL_PT_NAME) snprintf(buf, len, "\"%s\"", rl_param_name_of(e, (int)v));
-  else if (e->type == RL_PT_INTEGER) snprintf(buf, len, "%.0f", v);
-  else snprintf(buf, len, "%.17g", v);
-}
-
 static int settings_write(hid_t obj, const rl_sim *sim, rl_param_scope scope) {
   const rl_sim_params p = rl_sim_params_get(sim);
   for (size_t k = 0; k < NSETS; k++) {
@@ -495,7 +488,7 @@ static void setting_differ(char *buf, size_t len, hid_t file, const char *name,
                            const rl_param *e, double v) {
   char mine[64], theirs[80];
   double x;
-  param_text(mine, sizeof mine, e, v);
+  rl_param_format(e, v, mine, sizeof mine);
   if (e->type == RL_PT_NAME) {
     char s[64];
     int value = -1;
@@ -511,7 +504,7 @@ static void setting_differ(char *buf, size_t len, hid_t file, const char *name,
       return;
     }
     if (x == v) return;
-    param_text(theirs, sizeof theirs, e, x);
+    rl_param_format(e, x, theirs, sizeof theirs);
   }
   h5_differ(buf, len, "%s = %s in the file, %s in the sim", name, theirs, mine);
 }

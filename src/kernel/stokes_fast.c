@@ -108,22 +108,6 @@ struct rl_stokes {
 #define kernels kernels_avx512
 #define run_row run_row_avx512
 #include "kernel/stokes_row.h"
-#undef vd
-#undef vset
-#undef vload
-#undef vstore
-#undef vadd
-#undef vsub
-#undef vmul
-#undef vdiv
-#undef vsqrt
-#undef vfma
-#undef vfnma
-#undef vfms
-#undef vsum
-#undef kern
-#undef kernels
-#undef run_row
 #pragma GCC pop_options
 
 /* AVX2 + FMA: a vector is two halves of four, and vsum adds as AVX-512's. */
@@ -171,22 +155,6 @@ static inline double vsum2(vd2 a) {
 #define kernels kernels_avx2
 #define run_row run_row_avx2
 #include "kernel/stokes_row.h"
-#undef vd
-#undef vset
-#undef vload
-#undef vstore
-#undef vadd
-#undef vsub
-#undef vmul
-#undef vdiv
-#undef vsqrt
-#undef vfma
-#undef vfnma
-#undef vfms
-#undef vsum
-#undef kern
-#undef kernels
-#undef run_row
 #pragma GCC pop_options
 #endif
 
@@ -221,7 +189,6 @@ static inline double vsum(vd a) {
 }
 #define run_row run_row_any
 #include "kernel/stokes_row.h"
-#undef run_row
 
 static void run_row(const rl_stokes *s, size_t I) {
 #if defined(__x86_64__)

@@ -2,7 +2,8 @@
 ** The row kernel of the Stokes sums (stokes_fast.c), written once for the
 ** vector operations the includer defines (vd, VL, vset ... vsum) and
 ** compiled once per instruction set: the includer names kern, kernels and
-** run_row for each. Not a public header.
+** run_row for each, and this file's end forgets every name the includer
+** defined, for the next. Not a public header.
 */
 /* The radial kernels (docs/model.md M11-M15), prescaled: H1, H2, D1/4, D2/4, and r Q/2. */
 typedef struct kern {
@@ -90,3 +91,20 @@ static void run_row(const rl_stokes *s, size_t I) {
     for (int c = 0; c < NOUT; c++) p[c][i] += vsum(a[c]);
   }
 }
+
+#undef vd
+#undef vset
+#undef vload
+#undef vstore
+#undef vadd
+#undef vsub
+#undef vmul
+#undef vdiv
+#undef vsqrt
+#undef vfma
+#undef vfnma
+#undef vfms
+#undef vsum
+#undef kern
+#undef kernels
+#undef run_row

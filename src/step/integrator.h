@@ -15,7 +15,7 @@
 **      rl_method_names and its keys in rl_sim_param_set (step/params.c, the
 **      one home of parameters), and the one line choosing it in sim.c's
 **      `integrators` table;
-**   (CMake finds the new file by its folder: src/step/*.c.)
+**   (CMake finds the new file: it globs the folder.)
 ** Nothing else in sim.c, run.c or the output changes.
 */
 #ifndef RL_INTEGRATOR_H

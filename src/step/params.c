@@ -162,9 +162,8 @@ const char *rl_param_name_of(const rl_param *p, int value) {
   return "?";
 }
 
-void rl_param_format(const rl_param *p, const void *values, char *buf, size_t len) {
-  double v = rl_param_get(p, values);
-  if (p->type == RL_PT_NAME) snprintf(buf, len, "%s", rl_param_name_of(p, (int)v));
-  else if (p->type == RL_PT_INTEGER) snprintf(buf, len, "%d", (int)v);
+void rl_param_format(const rl_param *p, double v, char *buf, size_t len) {
+  if (p->type == RL_PT_NAME) snprintf(buf, len, "\"%s\"", rl_param_name_of(p, (int)v));
+  else if (p->type == RL_PT_INTEGER) snprintf(buf, len, "%.0f", v);
   else snprintf(buf, len, "%.17g", v);
 }

@@ -91,8 +91,9 @@ const char *rl_param_foreign(const rl_param *p, int method);
 int rl_param_lookup_name(const rl_param *p, const char *name, int *value, rl_err *err);
 /* The name of value, or "?" if out of range. */
 const char *rl_param_name_of(const rl_param *p, int value);
-/* The value in a short text ("1e-06", "bdf", "5"), %.17g for numbers. */
-void rl_param_format(const rl_param *p, const void *values, char *buf, size_t len);
+/* A value v of p as messages show it: %.17g for a number, "bdf" (quoted)
+   for a name. */
+void rl_param_format(const rl_param *p, double v, char *buf, size_t len);
 
 /* The names of the methods (rl_method), torques (rl_torque), linear solvers
    (rl_linsol), for the tables and the messages. */
