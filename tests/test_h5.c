@@ -371,7 +371,10 @@ static void check_xdmf(const char *path, const record *recs) {
   CHECK(count_of(x, "TopologyType=\"Polyline\"") == 2, "polylines");
   CHECK(count_of(x, "<xi:include xpointer=\"element(/1/1/1/1/3/1)\"/>") == RECORDS - 1,
         "rod 2's node list shared");
-  CHECK(count_of(x, "Name=\"velocity\"") == 2 * RECORDS, "velocities");
+  CHECK(count_of(x, "Name=\"velocity (um/s)\"") == 2 * RECORDS, "velocities");
+  CHECK(count_of(x, "Name=\"D2\"") == 2 * RECORDS, "D2");
+  CHECK(count_of(x, "<xi:include xpointer=\"element(/1/1/1/1/3/3)\"/>") == RECORDS - 1,
+        "rod 2's rod numbers shared");
   /* The last record selects its own time and its own slab of positions. */
   char want[128];
   snprintf(want, sizeof want, "<Time Value=\"%.17g\"/>", recs[RECORDS - 1].time);

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "io/h5lock.h"
+#include "io/h5out.h"
 #include "io/h5series.h"
 #include "io/xdmf.h"
 
@@ -57,46 +58,115 @@ static void xdmf_slab(FILE *f, const char *ind, const char *file, const char *ds
   fputs("</DataItem>\n", f);
 }
 
-static void xdmf_rod(FILE *f, const h5_xdmf *h, const char *file, size_t i, long rec) {
+/* What one slab of a rod's dataset is: a node vector [R][n][3], row j of
+   the node frames [R][n][3][3], or column j of the segments' [R][n-1][4]. */
+enum { SLAB_VECTOR, SLAB_FRAME_ROW, SLAB_SEGMENT_COLUMN };
+
+static void rod_slab(FILE *f, const h5_xdmf *h, const char *file, size_t i, long rec,
+                     const char *name, int kind, unsigned long long j) {
   const unsigned long long n = h->n[i], R = (unsigned long long)h->records,
                            r = (unsigned long long)rec;
-  const char *ind = "            ";
-  char dset[64], dims[32];
-  snprintf(dims, sizeof dims, "%llu 3", n);
-  fprintf(f, "        <Grid Name=\"rod%zu\" GridType=\"Uniform\">\n", i + 1);
-  if (rec == 0) {
-    fprintf(f, "          <Topology TopologyType=\"Polyline\" NumberOfElements=\"1\" "
-               "NodesPerElement=\"%llu\">\n%s<DataItem Dimensions=\"%llu\" NumberType=\"Int\" "
-               "Format=\"XML\">", n, ind, n);
-    for (unsigned long long k = 0; k < n; k++) fprintf(f, k ? " %llu" : "%llu", k);
-    fputs("</DataItem>\n          </Topology>\n", f);
-  } else { /* the node list once: the Topology of the first record's grid */
-    fprintf(f, "          <xi:include xpointer=\"element(/1/1/1/1/%zu/1)\"/>\n", i + 2);
+  char dset[80], dims[32];
+  snprintf(dset, sizeof dset, "/rod%zu/%s", i + 1, name);
+  if (kind == SLAB_FRAME_ROW) {
+    const unsigned long long s[4] = {r, 0, j, 0}, c[4] = {1, n, 1, 3}, d[4] = {R, n, 3, 3};
+    snprintf(dims, sizeof dims, "%llu 3", n);
+    xdmf_slab(f, "            ", file, dset, dims, 4, s, c, d);
+  } else if (kind == SLAB_SEGMENT_COLUMN) {
+    const unsigned long long s[3] = {r, 0, j}, c[3] = {1, n - 1, 1}, d[3] = {R, n - 1, 4};
+    snprintf(dims, sizeof dims, "%llu", n - 1);
+    xdmf_slab(f, "            ", file, dset, dims, 3, s, c, d);
+  } else {
+    const unsigned long long s[3] = {r, 0, 0}, c[3] = {1, n, 3}, d[3] = {R, n, 3};
+    snprintf(dims, sizeof dims, "%llu 3", n);
+    xdmf_slab(f, "            ", file, dset, dims, 3, s, c, d);
   }
+}
+
+static void attribute(FILE *f, const char *name, const char *unit, const char *type,
+                      const char *center) {
+  fputs("          <Attribute Name=\"", f);
+  xml_escaped(f, name);
+  if (unit) {
+    fputs(" (", f);
+    xml_escaped(f, unit);
+    fputc(')', f);
+  }
+  fprintf(f, "\" AttributeType=\"%s\" Center=\"%s\">\n", type, center);
+}
+
+/*
+** What never changes, the rod's segments as 2-node polylines (cells, so
+** that segment energies are cell arrays) and the rod number at each node:
+** written in the first record and included by the others (XInclude of the
+** first record's elements, the only sharing ParaView's default reader
+** follows): children 1 and 3 of the rod's Grid there.
+*/
+static void fixed_part(FILE *f, const h5_xdmf *h, size_t i, long rec, int child) {
+  const unsigned long long n = h->n[i];
+  if (rec > 0) {
+    fprintf(f, "          <xi:include xpointer=\"element(/1/1/1/1/%zu/%d)\"/>\n", i + 2, child);
+  } else if (child == 1) {
+    fprintf(f, "          <Topology TopologyType=\"Polyline\" NumberOfElements=\"%llu\" "
+               "NodesPerElement=\"2\">\n            <DataItem Dimensions=\"%llu 2\" "
+               "NumberType=\"Int\" Format=\"XML\">", n - 1, n - 1);
+    for (unsigned long long k = 0; k + 1 < n; k++) fprintf(f, k ? " %llu %llu" : "%llu %llu", k, k + 1);
+    fputs("</DataItem>\n          </Topology>\n", f);
+  } else {
+    attribute(f, "rod", NULL, "Scalar", "Node");
+    fprintf(f, "            <DataItem Dimensions=\"%llu\" NumberType=\"Int\" Format=\"XML\">", n);
+    for (unsigned long long k = 0; k < n; k++) fprintf(f, k ? " %zu" : "%zu", i + 1);
+    fputs("</DataItem>\n          </Attribute>\n", f);
+  }
+}
+
+/* Rod i in record rec: a grid of its own, with every array the file has. */
+static void xdmf_rod(FILE *f, const h5_xdmf *h, const char *file, size_t i, long rec) {
+  static const char *const segment_energy[4] = {"bend energy", "twist energy", "shear energy",
+                                                "stretch energy"};
+  /* node vectors: the velocity, the frame's directors, what `record` adds */
+  static const struct {
+    const char *name, *dset;
+    int kind, row;
+    rl_quantity q;
+    unsigned needs;
+  } vec[] = {
+    {"velocity", "velocities", SLAB_VECTOR, 0, RL_Q_VELOCITY, 0},
+    {"D1", "frames", SLAB_FRAME_ROW, 0, RL_Q_ONE, 0},
+    {"D2", "frames", SLAB_FRAME_ROW, 1, RL_Q_ONE, 0},
+    {"D3", "frames", SLAB_FRAME_ROW, 2, RL_Q_ONE, 0},
+    {"angular velocity", "angular_velocities", SLAB_VECTOR, 0, RL_Q_ANGULAR_VELOCITY,
+     RL_H5_PARTS},
+    {"force", "forces", SLAB_VECTOR, 0, RL_Q_FORCE, RL_H5_FORCES},
+    {"torque", "torques", SLAB_VECTOR, 0, RL_Q_TORQUE, RL_H5_FORCES},
+  };
+  const char *energy = rl_units_label(h->units, RL_Q_ENERGY);
+  fprintf(f, "        <Grid Name=\"rod%zu\" GridType=\"Uniform\">\n", i + 1);
+  fixed_part(f, h, i, rec, 1);
   fputs("          <Geometry GeometryType=\"XYZ\">\n", f);
-  const unsigned long long s3[3] = {r, 0, 0}, c3[3] = {1, n, 3}, d3[3] = {R, n, 3};
-  snprintf(dset, sizeof dset, "/rod%zu/positions", i + 1);
-  xdmf_slab(f, ind, file, dset, dims, 3, s3, c3, d3);
+  rod_slab(f, h, file, i, rec, "positions", SLAB_VECTOR, 0);
   fputs("          </Geometry>\n", f);
-  fputs("          <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n", f);
-  snprintf(dset, sizeof dset, "/rod%zu/velocities", i + 1);
-  xdmf_slab(f, ind, file, dset, dims, 3, s3, c3, d3);
-  fputs("          </Attribute>\n", f);
-  /* D1 and D3 (the tangent): rows 0 and 2 of each node's frame */
-  snprintf(dset, sizeof dset, "/rod%zu/frames", i + 1);
-  for (unsigned long long row = 0; row <= 2; row += 2) {
-    const unsigned long long s4[4] = {r, 0, row, 0}, c4[4] = {1, n, 1, 3}, d4[4] = {R, n, 3, 3};
-    fprintf(f, "          <Attribute Name=\"D%llu\" AttributeType=\"Vector\" "
-               "Center=\"Node\">\n", row + 1);
-    xdmf_slab(f, ind, file, dset, dims, 4, s4, c4, d4);
+  fixed_part(f, h, i, rec, 3);
+  for (size_t v = 0; v < sizeof vec / sizeof vec[0]; v++) {
+    if (vec[v].needs && !(h->record & vec[v].needs)) continue;
+    attribute(f, vec[v].name, vec[v].q == RL_Q_ONE ? NULL : rl_units_label(h->units, vec[v].q),
+              "Vector", "Node");
+    rod_slab(f, h, file, i, rec, vec[v].dset, vec[v].kind, (unsigned long long)vec[v].row);
     fputs("          </Attribute>\n", f);
   }
-  for (int c = 0; c < NCOMP; c++) {
-    const unsigned long long s1[1] = {r}, c1[1] = {1}, d1[1] = {R};
-    fprintf(f, "          <Attribute Name=\"energy_%s\" AttributeType=\"Scalar\" "
-               "Center=\"Grid\">\n", h5_energy_names[c]);
+  for (int c = 0; c < 4; c++) { /* each segment's, a cell array */
+    attribute(f, segment_energy[c], energy, "Scalar", "Cell");
+    rod_slab(f, h, file, i, rec, "segment_energy", SLAB_SEGMENT_COLUMN, (unsigned long long)c);
+    fputs("          </Attribute>\n", f);
+  }
+  for (int c = 0; c < NCOMP; c++) { /* the rod's, field data */
+    char name[64], dset[64];
+    snprintf(name, sizeof name, "%s energy", h5_energy_names[c]);
     snprintf(dset, sizeof dset, "/rod%zu/energy/%s", i + 1, h5_energy_names[c]);
-    xdmf_slab(f, ind, file, dset, "1", 1, s1, c1, d1);
+    attribute(f, name, energy, "Scalar", "Grid");
+    const unsigned long long s1[1] = {(unsigned long long)rec}, c1[1] = {1},
+                             d1[1] = {(unsigned long long)h->records};
+    xdmf_slab(f, "            ", file, dset, "1", 1, s1, c1, d1);
     fputs("          </Attribute>\n", f);
   }
   fputs("        </Grid>\n", f);

@@ -8,6 +8,7 @@
 #include <stddef.h>
 
 #include "util/err.h"
+#include "util/units.h"
 
 /* What the sidecar describes: the records of the file at path. */
 typedef struct h5_xdmf {
@@ -16,6 +17,8 @@ typedef struct h5_xdmf {
   const double *times;  /* of each record */
   size_t nrods;
   const size_t *n;      /* nodes of each rod */
+  unsigned record;      /* what else each record holds: RL_H5_PARTS | RL_H5_FORCES */
+  rl_units units;       /* of the array names */
 } h5_xdmf;
 
 /* path with a trailing .h5 replaced by .xdmf, else .xdmf appended (malloc'd). */

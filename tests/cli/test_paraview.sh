@@ -1,8 +1,9 @@
 #!/bin/bash
-# ParaView reads the .xdmf sidecar of a real run (two rods: the default
-# scenario's relaxing helix and a tethered straight rod) with its default
-# reader: pvpython under xvfb-run checks the time steps, points, arrays and
-# last positions against the .h5 and renders the rods as tubes into
+# ParaView reads the .xdmf sidecar of a real run (two rods of different n:
+# the default scenario's relaxing helix and a tethered straight rod, with
+# record = { "parts", "forces" }) with its default reader: pvpython under
+# xvfb-run checks the time steps, points and cells, and every array of each
+# rod at a record (values equal to the .h5's) and renders the rods as tubes into
 # test_paraview.png (in the working directory). tools/install-deps.sh installs
 # ParaView and xvfb; without pvpython or xvfb-run the test fails under CI
 # (CI=true) and is skipped with a message elsewhere. $1 is the rodlab binary,
@@ -32,20 +33,59 @@ end
 local straight = rodlab.rod{ ds = 0.1, points = points, frames = frames }
 straight:tether{ node = 1, stiffness = 0.5, anchor = { 3.5, 0, 0 } }
 local sim = rodlab.sim{ rods = { helix, straight }, mu = 8.9e-8, eps = 0.5, dt = 1e-7 }
-sim:run{ steps = 6000, output = "run.h5", every = 300, progress = false }
+sim:run{ steps = 6000, output = "run.h5", every = 300, progress = false, record = { "parts", "forces" } }
+-- what ParaView must show at record 11 (of 21), from the .h5: one line per
+-- array of each rod, "kind<TAB>rod<TAB>name<TAB>values"
 local f = rodlab.open("run.h5")
+local r = 11
 local out = assert(io.open("expected.txt", "w"))
-out:write("times ", table.concat(f:read("/time"), " "), "\n")
-out:write("npoints 130\nncells 2\nlast")
-for r = 1, 2 do
-  local x = f:read("/rod" .. r .. "/positions")
-  for _, node in ipairs(x[#x]) do out:write(string.format(" %.17g %.17g %.17g", node[1], node[2], node[3])) end
+out:write("times\t0\t-\t", table.concat(f:read("/time"), " "), "\n")
+out:write("time\t0\t-\t", string.format("%.17g", f:read("/time")[r]), "\n")
+local E = f:attrs("/rod1/energy/total").units
+local function put(kind, rod, name, values)
+  local t = {}
+  for i, v in ipairs(values) do t[i] = string.format("%.17g", v) end
+  out:write(kind, "\t", rod, "\t", name, "\t", table.concat(t, " "), "\n")
 end
-out:write("\n")
+for rod = 1, 2 do
+  local g = "/rod" .. rod .. "/"
+  local function nodes(dset, row)
+    local x, v = f:read(g .. dset)[r], {}
+    for _, node in ipairs(x) do
+      local c = row and node[row] or node
+      v[#v + 1], v[#v + 2], v[#v + 3] = c[1], c[2], c[3]
+    end
+    return v
+  end
+  put("geometry", rod, "-", nodes("positions"))
+  put("point", rod, "velocity (um/s)", nodes("velocities"))
+  for row = 1, 3 do put("point", rod, "D" .. row, nodes("frames", row)) end
+  put("point", rod, "angular velocity (rad/s)", nodes("angular_velocities"))
+  put("point", rod, "force (" .. f:attrs(g .. "forces").units .. ")", nodes("forces"))
+  put("point", rod, "torque (" .. f:attrs(g .. "torques").units .. ")", nodes("torques"))
+  local n = #f:read(g .. "positions")[r]
+  local number = {}
+  for k = 1, n do number[k] = rod end
+  put("point", rod, "rod", number)
+  local seg = f:read(g .. "segment_energy")[r]
+  for c, name in ipairs { "bend", "twist", "shear", "stretch" } do
+    local v = {}
+    for k, row in ipairs(seg) do v[k] = row[c] end
+    put("cell", rod, name .. " energy (" .. E .. ")", v)
+  end
+  for _, name in ipairs { "bend", "twist", "shear", "stretch", "tether", "total" } do
+    put("field", rod, name .. " energy (" .. E .. ")", { f:read(g .. "energy/" .. name)[r] })
+  end
+end
 out:close()
 LUA
 "$rodlab" run run.lua >"$tmp/out" 2>"$tmp/err"
 check "the run wrote run.h5 and run.xdmf" test -s run.h5 -a -s run.xdmf -a -s expected.txt
+# without record = { "parts", "forces" }: no arrays of datasets the file lacks
+"$rodlab" -e 'rodlab.sim{ rods = { rodlab.rod{ n = 5, ds = 0.1 } }, mu = 1, eps = 0.5, dt = 1e-7 }:run{
+  steps = 2, output = "plain.h5", progress = false }' >/dev/null 2>&1
+check "a file without forces and angular velocities: its .xdmf names none" \
+  eval 'test -s plain.xdmf && grep -q "D2" plain.xdmf && ! grep -qE "angular velocity|force|torque \\(" plain.xdmf'
 # the absolute path: ParaView 5.11's Xdmf3 reader misplaces the .h5 of a bare
 # relative .xdmf name
 # a server number of its own (xvfb-run -a races with other Xvfb on a shared

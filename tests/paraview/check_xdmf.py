@@ -1,9 +1,11 @@
 # Run by tests/cli/test_paraview.sh under pvpython: opens a rodlab run's
 # .xdmf with ParaView's default reader for the file and checks what it reads
-# against the numbers rodlab.open read from the .h5 (expected.txt): the reader,
-# the time steps, the points and cells of every step, the arrays, and the
-# positions of every rod in the last record; then renders the rods as tubes
-# into a PNG. Prints one "ok:" or "FAILED:" line per check.
+# against the numbers rodlab.open read from the .h5 (expected.txt, lines
+# "kind<TAB>rod<TAB>name<TAB>values"): the reader, the time steps, the points
+# and cells of every step, and at one record every rod's positions and its
+# node, cell and field arrays, by name (units included) and value, and no
+# other array; then renders the rods as tubes into a PNG. Prints one "ok:"
+# or "FAILED:" line per check.
 import os
 import sys
 from paraview import servermanager as sm
@@ -11,10 +13,10 @@ from paraview.simple import (OpenDataFile, MergeBlocks, ExtractSurface, Tube, Sh
                              ColorBy, GetActiveViewOrCreate, SaveScreenshot)
 
 xdmf, expected_path, png = sys.argv[1:4]
-expected = {}
+expected = {}  # (kind, rod) -> {name: values}
 for line in open(expected_path):
-    key, *values = line.split()
-    expected[key] = [float(v) for v in values]
+    kind, rod, name, values = line.rstrip("\n").split("\t")
+    expected.setdefault((kind, int(rod)), {})[name] = [float(v) for v in values.split()]
 failed = 0
 
 
@@ -24,45 +26,76 @@ def check(name, ok, detail=""):
     failed += not ok
 
 
+def worst(got, want):
+    if len(got) != len(want):
+        return float("inf")
+    return max((abs(a - b) / max(abs(b), 1e-300) if b else abs(a) for a, b in zip(got, want)),
+               default=0.0)
+
+
 reader = OpenDataFile(xdmf)
 name = reader.GetXMLName()
 check("the default reader is an Xdmf3 reader", name.startswith("Xdmf3Reader"), name)
 times = list(reader.TimestepValues)
-want = expected["times"]
+want = expected[("times", 0)]["-"]
 check("time steps: %d, those of /time" % len(want),
-      len(times) == len(want) and all(abs(a - b) <= 1e-12 * max(abs(b), 1e-30)
-                                      for a, b in zip(times, want)),
-      "got %s" % times[:5])
-npoints, ncells = int(expected["npoints"][0]), int(expected["ncells"][0])
+      len(times) == len(want) and worst(times, want) <= 1e-12, "got %s" % times[:5])
+rods = sorted(rod for kind, rod in expected if kind == "geometry")
+npoints = sum(len(expected[("geometry", r)]["-"]) // 3 for r in rods)
+ncells = npoints - len(rods)  # one 2-node polyline per segment
 counts = []
 for t in times:
     reader.UpdatePipeline(t)
     info = reader.GetDataInformation()
     counts.append((info.GetNumberOfPoints(), info.GetNumberOfCells()))
-check("every step has %d points and %d polylines" % (npoints, ncells),
+check("every step has %d points and %d segments" % (npoints, ncells),
       all(c == (npoints, ncells) for c in counts), "got %s" % counts[:5])
-arrays = sorted(reader.PointData.keys())
-check("node arrays D1, D3, velocity", arrays == ["D1", "D3", "velocity"], str(arrays))
-fields = sorted(reader.FieldData.keys())
-check("field arrays energy_*", len(fields) == 6 and all(f.startswith("energy_") for f in fields),
-      str(fields))
+
+# one record, each rod a block of the spatial collection, in rod order
+t = expected[("time", 0)]["-"][0]
+reader.UpdatePipeline(t)
+data = sm.Fetch(reader)
+blocks = []
+it = data.NewIterator()
+it.InitTraversal()
+while not it.IsDoneWithTraversal():
+    blocks.append(it.GetCurrentDataObject())
+    it.GoToNextItem()
+check("%d rods at t = %g" % (len(rods), t), len(blocks) == len(rods), "%d blocks" % len(blocks))
+
+
+def arrays(fields):
+    out = {}
+    for i in range(fields.GetNumberOfArrays()):
+        a = fields.GetAbstractArray(i)
+        out[a.GetName()] = [c for k in range(a.GetNumberOfTuples())
+                            for c in (a.GetTuple(k) if hasattr(a, "GetTuple") else ())]
+    return out
+
+
+for rod, block in zip(rods, blocks):
+    got = [c for i in range(block.GetNumberOfPoints()) for c in block.GetPoint(i)]
+    e = worst(got, expected[("geometry", rod)]["-"])
+    check("rod %d: positions as in the .h5 (worst relative %.3g)" % (rod, e), e <= 1e-12,
+          "%d coordinates" % len(got))
+    for kind, fields in (("point", block.GetPointData()), ("cell", block.GetCellData()),
+                         ("field", block.GetFieldData())):
+        have, want = arrays(fields), expected[(kind, rod)]
+        check("rod %d: %s arrays %s" % (rod, kind, sorted(want)), sorted(have) == sorted(want),
+              "got %s" % sorted(have))
+        for n, values in sorted(want.items()):
+            e = worst(have.get(n, []), values)
+            check("rod %d: %s array '%s' as in the .h5 (worst relative %.3g)" % (rod, kind, n, e),
+                  e <= 1e-12, "%d values, %d expected" % (len(have.get(n, [])), len(values)))
 
 merged = MergeBlocks(Input=reader)
-merged.UpdatePipeline(times[-1])
-data = sm.Fetch(merged)
-got = [c for i in range(data.GetNumberOfPoints()) for c in data.GetPoint(i)]
-want = expected["last"]
-worst = max((abs(a - b) for a, b in zip(got, want)), default=float("inf"))
-check("positions of the last record as in the .h5 (worst %.3g um)" % worst,
-      len(got) == len(want) and worst <= 1e-12, "%d coordinates" % len(got))
-
 view = GetActiveViewOrCreate("RenderView")
 view.ViewTime = times[-1]
 tube = Tube(Input=ExtractSurface(Input=merged))  # a tube needs polygonal lines
 tube.Radius = 0.05
 tube.NumberofSides = 24
 display = Show(tube, view)
-ColorBy(display, ("POINTS", "velocity", "Magnitude"))
+ColorBy(display, ("POINTS", "velocity (um/s)", "Magnitude"))
 display.RescaleTransferFunctionToDataRange(True, False)
 view.CameraPosition = [8, -14, 6]  # from the side: the rods' axes are along z
 view.CameraFocalPoint = [1.5, 0, 2.5]
