@@ -16,6 +16,9 @@
 ** pid, 0 if unknown); -1 with errno.
 */
 int h5_lock_path(const char *path, int create, int *fd, long *holder);
+/* Whether a run is writing path (holds its lock): 1 and *holder its pid
+   (0 if unknown), 0 if none, -1 with errno if path cannot be opened. */
+int h5_lock_writer(const char *path, long *holder);
 /* RL_EIO: path is being `what` ("created", "written") by the holder. */
 int h5_refuse_held(rl_err *err, const char *path, const char *what, long holder);
 /* from (path.part) into place at to: replacing it, or only if there is none

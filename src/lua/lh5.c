@@ -6,6 +6,7 @@
 #include <limits.h>
 #include <string.h>
 
+#include "io/h5lock.h"
 #include "io/h5read.h"
 #include "lua/lrodlab.h"
 
@@ -255,6 +256,16 @@ static int f_path(lua_State *L) {
   return 1;
 }
 
+/* file:writer() -> the pid of the run writing the file (its lock,
+   io/h5lock.h), true if one is and its pid is unknown, or false */
+static int f_writer(lua_State *L) {
+  long pid = 0;
+  int held = h5_lock_writer(rl_h5file_path(check_open(L, "rodlab.h5file:writer")), &pid);
+  if (held > 0 && pid > 0) lua_pushinteger(L, (lua_Integer)pid);
+  else lua_pushboolean(L, held > 0);
+  return 1;
+}
+
 /* file:close(); closing twice is harmless (__close and __gc call it too) */
 static int f_close(lua_State *L) {
   lh5 *h = check_h5(L, 1);
@@ -282,6 +293,7 @@ static const luaL_Reg h5_methods[] = {
   {"attrs", f_attrs},
   {"records", f_records},
   {"path", f_path},
+  {"writer", f_writer},
   {"close", f_close},
   {NULL, NULL}
 };

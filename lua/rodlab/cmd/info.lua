@@ -40,6 +40,19 @@ local function param(v)
   return table.concat(out, ",")
 end
 
+-- The stepping settings of a bdf run (the root's or a /runs/K's attributes).
+local function settings(f, obj, raw)
+  local out = {}
+  for _, name in ipairs { "rtol", "atol", "dt_max", "dt_init", "max_order", "linsol", "threads" } do
+    local v = raw[name]
+    if v ~= nil then
+      local s = outfile.attr(f, raw, obj, name, type(v) == "string" and "string" or "number")
+      out[#out + 1] = name .. " = " .. (type(s) == "number" and (math.tointeger(s) and tostring(math.tointeger(s)) or num(s)) or printable(s))
+    end
+  end
+  return table.concat(out, ", ")
+end
+
 -- The lines describing one file; raises if it cannot be opened, or if
 -- something it has is not what the layout says (outfile.lua).
 local function summary(path)
@@ -98,9 +111,25 @@ local function summary(path)
     if k and kind == "group" then rods[#rods + 1] = k end
   end
   table.sort(rods)
+  local method = attr("method", "string")
   if mu or eps or dt or #rods > 0 then
-    line("sim", string.format("mu = %s %s, eps = %s um, dt = %s s, %d rod(s)", mu and num(mu) or "?",
-      U.viscosity, eps and num(eps) or "?", dt and num(dt) or "?", #rods))
+    -- bdf has no fixed step: its dt is 0 and its settings say how it steps
+    local stepping = method == "bdf" and "bdf" or string.format("%s, dt = %s s", method or "?",
+      dt and num(dt) or "?")
+    line("sim", string.format("mu = %s %s, eps = %s um, %s, %d rod(s)", mu and num(mu) or "?",
+      U.viscosity, eps and num(eps) or "?", stepping, #rods))
+  end
+  if method == "bdf" then more(settings(f, "/", attrs)) end
+  local units, torque, threads = attr("units", "string"), attr("torque", "string"), attr("threads", "integer")
+  if units or torque then
+    more(string.format("units %s, torque %s%s", printable(units or "?"), printable(torque or "?"),
+      threads and string.format(", %d thread(s)", threads) or ""))
+  end
+  local cd, cs = attr("contact_distance", "number"), attr("contact_stiffness", "number")
+  if cd and cd > 0 then
+    more(string.format("contact: distance %s um, stiffness %s %s", num(cd), cs and num(cs) or "?", U.force))
+  elseif cd then
+    more("no contact")
   end
   for _, k in ipairs(rods) do
     local g = "/rod" .. k
@@ -140,6 +169,53 @@ local function summary(path)
     if a("ntethers", "integer") == 0 then more("no tether") end
   end
 
+  if root.reactions == "group" then
+    local g, raw = "/reactions", f:attrs("/reactions")
+    local rod = outfile.attr(f, raw, g, "rod", "integers") or {}
+    local node = outfile.attr(f, raw, g, "node", "integers", #rod) or {}
+    local axis = outfile.attr(f, raw, g, "axis", "numbers", 3 * #rod) or {}
+    local motor = {}
+    for m in (outfile.attr(f, raw, g, "motor", "string") or ""):gmatch("[^,]+") do motor[#motor + 1] = m end
+    for j = 1, #rod do
+      line(j == 1 and "clamps" or "", string.format("%d: rod %d node %s, axis (%s), motor %s", j, rod[j],
+        node[j] or "?", axis[3 * j] and nums { axis[3 * j - 2], axis[3 * j - 1], axis[3 * j] } or "?",
+        printable(motor[j] or "?")))
+    end
+  elseif attrs.nrods ~= nil then
+    line("clamps", "none")
+  end
+  if root.work == "group" then
+    more("(/work: the power and work of loads and motors, the contact energy; loads themselves are not recorded)")
+  end
+
+  local runs = {}
+  if root.runs == "group" then
+    local names, kinds = f:list("/runs")
+    for _, name in ipairs(names) do
+      local k = math.tointeger(tonumber(name))
+      if k and kinds[name] == "group" then runs[#runs + 1] = k end
+    end
+    table.sort(runs)
+  end
+  for _, k in ipairs(runs) do
+    local g = "/runs/" .. k
+    local raw = f:attrs(g)
+    local function a(name, kind) return outfile.attr(f, raw, g, name, kind) end
+    local bound = a("steps", "integer") and string.format("steps = %d", a("steps", "integer"))
+      or a("t_end", "number") and string.format("t_end = %s s", num(a("t_end", "number"))) or "no bound"
+    local stop = a("stop", "string")
+    if stop == "energy_below" then stop = "energy_below = " .. num(a("energy_below", "number") or 0)
+    elseif stop == "function" then stop = printable(a("stop_function", "string") or "a function") end
+    line(k == runs[1] and "runs" or "", string.format("%d: %s from step %s (t = %s s, record %s), %s, stop %s, every %s",
+      k, printable(a("mode", "string") or "?"), a("start_step", "integer") or "?",
+      a("start_time", "number") and num(a("start_time", "number")) or "?", a("first_record", "integer") or "?",
+      bound, printable(stop or "?"), a("every", "integer") or "?"))
+    if raw.rtol ~= nil then more("   " .. settings(f, g, raw)) end
+    local why, final = a("stop_reason", "string"), a("final_step", "integer")
+    more(string.format("   %s%s", why == "running" and "running (not closed)" or "stopped: " .. printable(why or "?"),
+      why ~= "running" and final and string.format(" at step %d", final) or ""))
+  end
+
   local t = dataset("/time", { false })
   local steps = dataset("/step", { t and #t or false })
   if t then
@@ -151,9 +227,17 @@ local function summary(path)
     if recorded and recorded ~= #t then more(string.format("(the file says %d)", recorded)) end
   end
   local why, final = attr("stop_reason", "string"), attr("final_step", "integer")
-  if why then
+  local writer = f:writer()
+  if writer then
+    line("state", type(writer) == "number" and string.format("being written by pid %d", writer)
+      or "being written by another process")
+  elseif why == "running" then
+    line("state", "killed, or its writes failed (stop_reason 'running', and no run writes it)")
+  elseif why then
+    line("state", "complete")
+  end
+  if why and why ~= "running" then
     line("stopped", printable(why) .. (final and string.format(" (final step %d)", final) or ""))
-    if why == "running" then more("(the run is going on, or was killed)") end
   end
 
   if group("energy") and t and #t > 0 then
