@@ -48,26 +48,12 @@ int h5_lock_path(const char *path, int create, int *fd, long *holder) {
   }
 }
 
-/* Is [start, start + len) (len 0: to the end) locked by another open file
-   description? *at: where that lock starts. */
-static int held(int fd, off_t start, off_t len, off_t *at) {
-  struct flock q;
-  memset(&q, 0, sizeof q);
-  q.l_type = F_WRLCK;
-  q.l_whence = SEEK_SET;
-  q.l_start = start;
-  q.l_len = len;
-  if (fcntl(fd, F_OFD_GETLK, &q) != 0 || q.l_type == F_UNLCK) return 0;
-  *at = q.l_start;
-  return 1;
-}
-
 int h5_lock_writer(const char *path, long *holder) {
   int d = open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
   if (d < 0) return -1;
-  off_t at = 0;
-  int locked = held(d, 0, 1, &at);
-  *holder = locked && held(d, PID_AT, 0, &at) ? (long)(at - PID_AT) : 0;
+  int locked = rl_lock_holder(d, 0, 1) >= 0;
+  long long at = locked ? rl_lock_holder(d, PID_AT, 0) : -1;
+  *holder = at >= 0 ? (long)(at - PID_AT) : 0;
   close(d);
   return locked;
 }
