@@ -311,7 +311,8 @@ static int write_settings(hid_t g, const rl_h5_meta *meta) {
          (o->energy_stop && h5_attr_double(g, "energy_below", o->energy_below) < 0) ||
          (o->stop && h5_attr_string(g, "stop_function", meta->stop_label) < 0) ||
          h5_attr_long(g, "check_every", o->check_every) < 0 ||
-         h5_attr_long(g, "every", o->every) < 0 ? -1 : 0;
+         (isnan(o->every_t) ? h5_attr_long(g, "every", o->every)
+                            : h5_attr_double(g, "every_t", o->every_t)) < 0 ? -1 : 0;
 }
 
 /* /runs/K for the run that opens the file now, and its /runs/K/params. */

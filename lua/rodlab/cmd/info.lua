@@ -40,10 +40,16 @@ local function param(v)
   return table.concat(out, ",")
 end
 
+-- The run-scope keys of rodlab.sim (its parameter table): what each run records.
+local RUN_KEYS = {}
+for _, e in ipairs(rodlab.params("sim")) do
+  if e.scope == "run" then RUN_KEYS[#RUN_KEYS + 1] = e.key end
+end
+
 -- The stepping settings of a bdf run (the root's or a /runs/K's attributes).
 local function settings(f, obj, raw)
   local out = {}
-  for _, name in ipairs { "rtol", "atol", "dt_max", "dt_init", "max_order", "linsol", "threads" } do
+  for _, name in ipairs(RUN_KEYS) do
     local v = raw[name]
     if v ~= nil then
       local s = outfile.attr(f, raw, obj, name, type(v) == "string" and "string" or "number")
@@ -206,10 +212,11 @@ local function summary(path)
     local stop = a("stop", "string")
     if stop == "energy_below" then stop = "energy_below = " .. num(a("energy_below", "number") or 0)
     elseif stop == "function" then stop = printable(a("stop_function", "string") or "a function") end
-    line(k == runs[1] and "runs" or "", string.format("%d: %s from step %s (t = %s s, record %s), %s, stop %s, every %s",
+    line(k == runs[1] and "runs" or "", string.format("%d: %s from step %s (t = %s s, record %s), %s, stop %s, %s",
       k, printable(a("mode", "string") or "?"), a("start_step", "integer") or "?",
       a("start_time", "number") and num(a("start_time", "number")) or "?", a("first_record", "integer") or "?",
-      bound, printable(stop or "?"), a("every", "integer") or "?"))
+      bound, printable(stop or "?"), a("every_t", "number") and "every_t = " .. num(a("every_t", "number")) .. " s"
+        or "every " .. (a("every", "integer") or "?")))
     if raw.rtol ~= nil then more("   " .. settings(f, g, raw)) end
     local why, final = a("stop_reason", "string"), a("final_step", "integer")
     more(string.format("   %s%s", why == "running" and "running (not closed)" or "stopped: " .. printable(why or "?"),
