@@ -30,22 +30,57 @@ local function shell_quote(s)
   return "'" .. s:gsub("'", "'\\''") .. "'"
 end
 
--- gnuplot terminal of each output type, by extension.
+-- gnuplot terminal of each output type, by extension: its default size
+-- (pixels for .png and .svg; with a unit, cm or in, for .pdf and .eps) and
+-- font.
 plot.formats = {
-  png = "pngcairo size 1000,700 font 'sans,12'",
-  svg = "svg size 800,560 dynamic font 'sans,12'",
+  png = { terminal = "pngcairo", size = "1000,700", font = "sans,12" },
+  svg = { terminal = "svg", size = "800,560", font = "sans,12", extra = " dynamic" },
+  pdf = { terminal = "pdfcairo", size = "6in,4.2in", font = "sans,10" },
+  eps = { terminal = "epscairo", size = "6in,4.2in", font = "sans,10" },
 }
 
--- The terminal for an output path, by its extension, or nil.
-function plot.terminal(out)
-  return plot.formats[tostring(out):match("%.(%w+)$")]
+-- What is wrong with size = "W,H" (or { W, H }) for output out (if given),
+-- or nil: pixels for .png and .svg; for .pdf and .eps a unit (cm or in), as
+-- a bare number would be inches.
+function plot.size_problem(size, out)
+  if type(size) == "table" then size = table.concat(size, ",") end
+  if type(size) ~= "string" then return "must be W,H" end
+  local w, wu, h, hu = size:match("^(%d+%.?%d*)(%a*),(%d+%.?%d*)(%a*)$")
+  if not w or tonumber(w) <= 0 or tonumber(h) <= 0 then return "must be W,H, two positive numbers" end
+  if not out then
+    local units = { [""] = true, cm = true, ["in"] = true }
+    if not (units[wu] and units[hu]) then
+      return "must be W,H in pixels, or both in cm or in"
+    end
+    return nil
+  end
+  local fmt = plot.formats[tostring(out):match("%.(%w+)$")]
+  if fmt and fmt.size:find("in", 1, true) then
+    if not (wu == "cm" or wu == "in") or not (hu == "cm" or hu == "in") then
+      return "for ." .. out:match("%.(%w+)$") .. " give each in cm or in (e.g. 16cm,11cm)"
+    end
+  elseif wu ~= "" or hu ~= "" or not math.tointeger(tonumber(w)) or not math.tointeger(tonumber(h)) then
+    return "must be W,H in pixels for .png and .svg (e.g. 1200,800)"
+  end
+end
+
+-- The terminal for an output path, by its extension, with opts.size and
+-- opts.font if given (checked: plot.size_problem), or nil.
+function plot.terminal(out, opts)
+  local fmt = plot.formats[tostring(out):match("%.(%w+)$")]
+  if not fmt then return nil end
+  opts = opts or {}
+  local size = type(opts.size) == "table" and table.concat(opts.size, ",") or opts.size or fmt.size
+  return string.format("%s size %s%s font %s", fmt.terminal, size, fmt.extra or "", plot.quote(opts.font or fmt.font))
 end
 
 -- nil if out can be gnuplot's output, else why not ("'NAME' must ..."): a
 -- file name (rodlab.check_path: no NUL byte; under --sandbox, under the
--- working directory) ending in .png or .svg, not starting with '|' (gnuplot
--- would run the rest as a shell command) and without control characters (a
--- newline would end gnuplot's command; plot.quote would change the name).
+-- working directory) ending in .png, .svg, .pdf or .eps, not starting with
+-- '|' (gnuplot would run the rest as a shell command) and without control
+-- characters (a newline would end gnuplot's command; plot.quote would
+-- change the name).
 function plot.output_problem(out)
   if type(out) ~= "string" then return "must be a file name, got " .. type(out) end
   local ok, why = rodlab.check_path(out)
@@ -53,7 +88,7 @@ function plot.output_problem(out)
   local name = "'" .. out .. "' "
   if out:find("^%s*|") then return name .. "must be a file name, not a command ('|' first)" end
   if out:find("%c") then return name .. "must be a file name without control characters (newline, tab)" end
-  if not plot.terminal(out) then return name .. "must end in .png or .svg" end
+  if not plot.terminal(out) then return name .. "must end in .png, .svg, .pdf or .eps" end
 end
 
 -- The kinds of plot in the order `rodlab plot --help` lists them: what each
@@ -70,6 +105,9 @@ plot.list = {
   { name = "flow", about = "fluid velocity arrows in a plane through the rods (needs record = { \"forces\" })",
     options = { "time", "plane", "at", "grid", "scale" } },
 }
+-- the options of every kind: the figure's look
+plot.common = { "title", "xlabel", "ylabel", "size", "font" }
+for _, k in ipairs(plot.list) do table.move(plot.common, 1, #plot.common, #k.options + 1, k.options) end
 
 -- The options: the type of their value, how --help shows it, and what it does.
 plot.options = {
@@ -89,6 +127,12 @@ plot.options = {
   plane = { type = "plane", value = "xz|xy|yz", about = "the plane of the flow (default xz)" },
   at = { type = "number", value = "C", about = "its position along the third axis, um (default: the rods' mean)" },
   grid = { type = "integer", value = "N", about = "N x N arrows (default 24)" },
+  title = { type = "text", value = "TEXT", about = "the title (default: the script and its parameters; '' none)" },
+  xlabel = { type = "text", value = "TEXT", about = "the x axis label (default: the quantity and its unit)" },
+  ylabel = { type = "text", value = "TEXT", about = "the y axis label (default: the quantity and its unit)" },
+  size = { type = "size", value = "W,H",
+           about = "the figure's size: pixels for .png, .svg (default 1000,700, 800,560); cm or in for .pdf, .eps (6in,4.2in)" },
+  font = { type = "font", value = "NAME,SIZE", about = "the font (default sans,12; .pdf, .eps: sans,10)" },
 }
 
 local COMPONENTS = { "total", "bend", "twist", "shear", "stretch", "tether" }
@@ -158,15 +202,19 @@ local value_problems = {
   end,
   strings = function(v) return not is_list(v, function(x) return type(x) == "string" end)
     and "must be a list of strings" or nil end,
+  text = function(v) return type(v) ~= "string" and "must be a string" or nil end,
+  size = function(v) return plot.size_problem(v) end,
+  font = function(v) return (type(v) ~= "string" or v == "") and "must be a font, NAME,SIZE (e.g. Helvetica,11)" or nil end,
 }
 
 local function kind_of(name)
   for _, k in ipairs(plot.list) do if k.name == name then return k end end
 end
 
--- What is wrong with plotting `files` (open handles) as `kind` with opts,
--- or nil; and the rods of each file to plot.
-local function problem(files, kind, opts)
+-- What is wrong with plotting `files` (open handles) as `kind` with opts
+-- (and to out, if given: the size's unit), or nil; and the rods of each
+-- file to plot.
+local function problem(files, kind, opts, out)
   local spec = kind_of(kind)
   if not spec then return "unknown kind of plot '" .. tostring(kind) .. "'" end
   local fn = "plot." .. kind
@@ -180,6 +228,8 @@ local function problem(files, kind, opts)
     local why = value_problems[plot.options[name].type](v)
     if why then return string.format("%s: %s = %s: %s", fn, name, describe(v), why) end
   end
+  local why = out and opts.size and plot.size_problem(opts.size, out)
+  if why then return string.format("%s: size = %s: %s", fn, describe(opts.size), why) end
   if opts.labels and #opts.labels ~= #files then
     return string.format("%s: labels = %s: %d label(s) for %d file(s)", fn, describe(opts.labels),
       #opts.labels, #files)
@@ -229,11 +279,12 @@ local function open_all(files)
   end })
 end
 
--- plot.check(file or files, kind, opts) -> true | nil, message: whether
--- plot[kind] would accept them (for the command line, before it draws).
-function plot.check(file, kind, opts)
+-- plot.check(file or files, kind, opts [, out]) -> true | nil, message:
+-- whether plot[kind] would accept them (for the command line, before it
+-- draws).
+function plot.check(file, kind, opts, out)
   local files, owned <close> = open_all(type(file) == "table" and file or { file })
-  local msg = problem(files, kind, opts or {})
+  local msg = problem(files, kind, opts or {}, out)
   if msg then return nil, msg end
   return true
 end
@@ -247,7 +298,7 @@ local function prepare(kind, files, out, opts)
   if bad then error(string.format("plot.%s: output %s", kind, bad), 3) end
   local one = type(files) ~= "table"
   local handles, owned = open_all(one and { files } or files)
-  local msg, rods = problem(handles, kind, opts)
+  local msg, rods = problem(handles, kind, opts, out)
   if msg then
     getmetatable(owned).__close(owned)
     error(msg, 3)
@@ -256,12 +307,38 @@ local function prepare(kind, files, out, opts)
   return handles, owned, rods
 end
 
--- Run gnuplot on a script with inline data blocks ($name << EOD); its
--- messages become the error if it fails, and go to stderr if it warns.
-local function gnuplot(out, blocks, commands)
+-- The title and axis labels of a figure as gnuplot commands: opts.title,
+-- xlabel, ylabel as given (drawn noenhanced; "" for none), else the kind's
+-- own in `own` (gnuplot string expressions; a title from the file's strings
+-- noenhanced, labels with unit exponents enhanced).
+local function labels(opts, own)
+  local L = {}
+  for _, k in ipairs { "title", "xlabel", "ylabel", "zlabel" } do
+    local mine = opts[k]
+    if mine == "" or (mine == nil and own[k] == nil) then
+      L[#L + 1] = "unset " .. k
+    elseif mine then
+      L[#L + 1] = string.format("set %s %s noenhanced", k, plot.quote(mine))
+    else
+      L[#L + 1] = string.format("set %s %s%s", k, own[k], k == "title" and " noenhanced" or "")
+    end
+  end
+  -- a 3D z label reads along its axis
+  if own.zlabel and opts.zlabel ~= "" then L[#L] = L[#L] .. " rotate parallel" end
+  return table.concat(L, "\n")
+end
+
+-- Run gnuplot on a script with inline data blocks ($name << EOD), the
+-- terminal of out (with opts.size, opts.font) and, if `own` is given, the
+-- look every kind shares: title and axis labels (labels), one tick format
+-- per axis (%g), a grid and the legend outside the plot, top right; then
+-- the commands. gnuplot's messages become the error if it fails, and go to
+-- stderr if it warns.
+local function gnuplot(out, blocks, commands, opts, own)
   local bad = plot.output_problem(out)
   if bad then error("plot: output " .. bad, 2) end
-  local term = plot.terminal(out)
+  opts = opts or {}
+  local term = plot.terminal(out, opts)
   local path = os.tmpname()
   do
     local f <close> = assert(io.open(path, "w"))
@@ -272,6 +349,10 @@ local function gnuplot(out, blocks, commands)
     end
     f:write("set encoding utf8\nset terminal ", term, "\n")
     f:write("set output ", plot.quote(out), "\n")
+    if own then
+      f:write(labels(opts, own), "\nset format x '%g'\nset format y '%g'\nset grid\n",
+        "set key outside right top vertical Left reverse samplen 2\n")
+    end
     f:write(commands, "\nunset output\n")
   end
   local p = assert(io.popen("gnuplot " .. shell_quote(path) .. " 2>&1", "r"))
@@ -317,6 +398,18 @@ local function title(f, rods, extra)
   return table.concat(lines, ' . "\\n" . ')
 end
 
+-- Line colours (Okabe and Ito's, told apart by colour-blind readers too,
+-- without their yellow, which a white page hides): rod K's is colour(K).
+local COLOURS = { "#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#000000" }
+local function colour(i) return COLOURS[(i - 1) % #COLOURS + 1] end
+
+-- The style of curve i of rod r among rods: with several rods, the rod's
+-- colour and a dash per curve; with one, a colour per curve.
+local function curve_style(rods, r, i)
+  if #rods > 1 then return string.format("lw 2 lc rgb '%s' dt %d", colour(r.k), i) end
+  return string.format("lw 2 lc rgb '%s'", colour(i))
+end
+
 -- Curve names: "what" for one rod, "rod K, what" for several.
 local function curve_name(rods, r, what)
   return plot.quote(#rods > 1 and string.format("rod %d, %s", r.k, what) or what)
@@ -339,10 +432,20 @@ local function records(t, times)
   return out
 end
 
-local function series_lines(t, columns)
+-- The time axis of records t: the factor from s to its unit and its label,
+-- in s, ms or µs so that the ticks read 0, 50, 100 (not 0, 5×10⁻⁵, 0.0001).
+local function time_axis(t)
+  local top = math.max(math.abs(t[1] or 0), math.abs(t[#t] or 0))
+  if top == 0 or top >= 1 then return 1, "'time t (s)'" end
+  if top >= 1e-3 then return 1e3, "'time t (ms)'" end
+  return 1e6, "'time t (µs)'"
+end
+
+-- Rows "t c1 c2 ..." of the times (times `scale`) and columns.
+local function series_lines(t, columns, scale)
   local lines = {}
   for r = 1, #t do
-    local row = { string.format("%.9g", t[r]) }
+    local row = { string.format("%.9g", t[r] * (scale or 1)) }
     for _, c in ipairs(columns) do row[#row + 1] = string.format("%.9g", c[r]) end
     lines[r] = table.concat(row, " ")
   end
@@ -350,49 +453,56 @@ local function series_lines(t, columns)
 end
 
 -- A unit label of rodlab.units ("dag um^2 s^-2") in gnuplot's enhanced
--- text, exponents raised ("dag um^{2} s^{-2}"). Only for rodlab.units'
--- own labels: text from a file stays noenhanced.
+-- text, exponents raised and um as µm ("dag µm^{2} s^{-2}"). Only for
+-- rodlab.units' own labels: text from a file stays noenhanced.
 function plot.unit(label)
-  return (label:gsub("%^(%-?%d+)", "^{%1}"))
+  return (label:gsub("%^(%-?%d+)", "^{%1}"):gsub("%f[%a]um%f[%A]", "µm"))
 end
 
--- The y label of an energy plot of file f: `what` energy in the file's unit.
+-- Energy units by the name a reader knows, for each unit system: the
+-- thesis' dag µm² s⁻² is 10 fJ.
+plot.energy_units = { thesis = "10 fJ", ["pN-um-s"] = "pN µm" }
+
+-- The y label of an energy plot of file f: `what` E in the file's unit.
 local function energy_label(f, what)
   local u = analysis.units(f)
-  return plot.quote(what .. (u and " (" .. plot.unit(u.label.energy) .. ")" or " (unknown units)"))
+  local unit = u and (plot.energy_units[u.name] or plot.unit(u.label.energy)) or "unknown units"
+  return plot.quote(what .. " E (" .. unit .. ")")
 end
 
--- The log-scale y axis of an energy plot: powers of ten.
-local LOG_Y = "set logscale y\nset format y '10^{%L}'"
+-- The y axis of an energy plot whose largest value is top: log, in powers
+-- of ten, down to 1e-6 of top (start-up zeros stay off the plot); or
+-- linear, its ticks in one format (%g would mix 5e-05 and 0.0001).
+local function energy_axis(top, linear)
+  if linear then
+    return (top > 0 and top < 1e-3 or top >= 1e5) and "set format y '%.1t×10^{%T}'" or ""
+  end
+  return "set logscale y\nset format y '10^{%L}'"
+    .. (top > 0 and string.format("\nset yrange [%.6g:%.6g]", top * 1e-6, top * 2) or "")
+end
 
--- Energy components (the file's unit) vs time (s) of the whole sim, or of opts.rod; log
--- scale down to 1e-6 of the largest value unless opts.linear.
+-- Energy components (the file's unit) vs time of the whole sim, or of
+-- opts.rod; log scale down to 1e-6 of the largest value unless opts.linear.
 function plot.energy(file, out, opts)
   opts = opts or {}
   local f, owned <close>, rods = prepare("energy", file, out, opts)
   local base = opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/"
   local t = outfile.time(f)
-  local series = {}
+  local series, top = {}, 0
   for i, n in ipairs(COMPONENTS) do series[i] = outfile.need(f, base .. n, { #t }) end
-  local cmd = { "set xlabel 'time t (s)'", "set ylabel " .. energy_label(f, "energy"),
-                "set title " .. title(f, rods) .. " noenhanced", "set key below", "set grid" }
-  if not opts.linear then
-    -- log scale down to 1e-6 of the largest value: start-up zeros stay off the plot
-    local top = 0
-    for r = 1, #t do top = math.max(top, series[1][r]) end
-    cmd[#cmd + 1] = LOG_Y
-    if top > 0 then cmd[#cmd + 1] = string.format("set yrange [%.6g:%.6g]", top * 1e-6, top * 2) end
-  end
+  for r = 1, #t do top = math.max(top, math.abs(series[1][r])) end
   local parts = {}
   for i, n in ipairs(COMPONENTS) do
     local pos = false
     for r = 1, #t do if series[i][r] > 0 then pos = true break end end
     if pos or opts.linear then
-      parts[#parts + 1] = string.format("$E using 1:%d with lines lw 2 title '%s'", i + 1, n)
+      parts[#parts + 1] = string.format("$E using 1:%d with lines lw 2 lc rgb '%s' title '%s'", i + 1, colour(i), n)
     end
   end
-  cmd[#cmd + 1] = "plot " .. table.concat(parts, ", ")
-  return gnuplot(out, { { name = "E", lines = series_lines(t, series) } }, table.concat(cmd, "\n"))
+  local scale, xlabel = time_axis(t)
+  return gnuplot(out, { { name = "E", lines = series_lines(t, series, scale) } },
+    energy_axis(top, opts.linear) .. "\nplot " .. table.concat(parts, ", "), opts,
+    { title = title(f, rods), xlabel = xlabel, ylabel = energy_label(f, "energy") })
 end
 
 -- Coordinate opts.axis ("x", "y" or "z", default "x") of opts.nodes
@@ -403,6 +513,7 @@ function plot.nodes(file, out, opts)
   local axis = opts.axis or "x"
   local c = ({ x = 1, y = 2, z = 3 })[axis]
   local t = outfile.time(f)
+  local scale, xlabel = time_axis(t)
   local blocks, parts = {}, {}
   for _, r in ipairs(rods) do
     local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
@@ -412,14 +523,13 @@ function plot.nodes(file, out, opts)
       local x = {}
       for rec = 1, #t do x[rec] = P[rec][k][c] end
       columns[i] = x
-      parts[#parts + 1] = string.format("$X%d using 1:%d with lines lw 2 title %s noenhanced", r.k, i + 1,
-        curve_name(rods, r, "node " .. k))
+      parts[#parts + 1] = string.format("$X%d using 1:%d with lines %s title %s noenhanced", r.k, i + 1,
+        curve_style(rods, r, i), curve_name(rods, r, "node " .. k))
     end
-    blocks[#blocks + 1] = { name = "X" .. r.k, lines = series_lines(t, columns) }
+    blocks[#blocks + 1] = { name = "X" .. r.k, lines = series_lines(t, columns, scale) }
   end
-  return gnuplot(out, blocks, table.concat({
-    "set xlabel 'time t (s)'", "set ylabel '" .. axis .. " (µm)'", "set grid", "set key below",
-    "set title " .. title(f, rods) .. " noenhanced", "plot " .. table.concat(parts, ", ") }, "\n"))
+  return gnuplot(out, blocks, "plot " .. table.concat(parts, ", "), opts,
+    { title = title(f, rods), xlabel = xlabel, ylabel = "'" .. axis .. " (µm)'" })
 end
 
 -- Waveform: x (µm) vs z (µm) of each rod at opts.times (s). Equal axis
@@ -433,7 +543,7 @@ function plot.waveform(file, out, opts)
   local lo, hi = { math.huge, math.huge }, { -math.huge, -math.huge }
   for _, r in ipairs(rods) do
     local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
-    for _, rec in ipairs(records(t, opts.times)) do
+    for i, rec in ipairs(records(t, opts.times)) do
       local lines = {}
       for k = 1, #P[rec] do
         local x, z = P[rec][k][1], P[rec][k][3]
@@ -442,15 +552,13 @@ function plot.waveform(file, out, opts)
       end
       local name = "W" .. #blocks + 1
       blocks[#blocks + 1] = { name = name, lines = lines }
-      parts[#parts + 1] = string.format("$%s with lines lw 2 title %s noenhanced", name,
+      parts[#parts + 1] = string.format("$%s with lines %s title %s noenhanced", name, curve_style(rods, r, i),
         curve_name(rods, r, string.format("t = %.4g s", t[rec])))
     end
   end
   local to_scale = hi[1] - lo[1] >= 0.2 * (hi[2] - lo[2])
-  return gnuplot(out, blocks, table.concat({
-    "set xlabel 'z (µm)'", to_scale and "set ylabel 'x (µm)'\nset size ratio -1"
-      or "set ylabel 'x (µm, axis stretched)'", "set grid", "set key below",
-    "set title " .. title(f, rods) .. " noenhanced", "plot " .. table.concat(parts, ", ") }, "\n"))
+  return gnuplot(out, blocks, (to_scale and "set size ratio -1\n" or "") .. "plot " .. table.concat(parts, ", "),
+    opts, { title = title(f, rods), xlabel = "'z (µm)'", ylabel = to_scale and "'x (µm)'" or "'x (µm, axis stretched)'" })
 end
 
 -- Curvature (1/µm) vs arc length (µm) of each rod at opts.times (default:
@@ -463,19 +571,18 @@ function plot.curvature(file, out, opts)
   local blocks, parts = {}, {}
   for _, r in ipairs(rods) do
     local P = outfile.need(f, r.group .. "/positions", { #t, r.n, 3 })
-    for _, rec in ipairs(recs) do
+    for i, rec in ipairs(recs) do
       local s, k = analysis.curvature(P[rec])
       local lines = {}
       for j = 1, #s do lines[j] = string.format("%.9g %.9g", s[j], k[j]) end
       local name = "K" .. #blocks + 1
       blocks[#blocks + 1] = { name = name, lines = lines }
-      parts[#parts + 1] = string.format("$%s with lines lw 2 title %s noenhanced", name,
+      parts[#parts + 1] = string.format("$%s with lines %s title %s noenhanced", name, curve_style(rods, r, i),
         curve_name(rods, r, string.format("t = %.4g s", t[rec])))
     end
   end
-  return gnuplot(out, blocks, table.concat({
-    "set xlabel 'arc length s (µm)'", "set ylabel 'curvature (1/µm)'", "set grid", "set key below",
-    "set title " .. title(f, rods) .. " noenhanced", "plot " .. table.concat(parts, ", ") }, "\n"))
+  return gnuplot(out, blocks, "plot " .. table.concat(parts, ", "), opts,
+    { title = title(f, rods), xlabel = "'arc length s (µm)'", ylabel = "'curvature κ (µm^{-1})'" })
 end
 
 -- 3D shape of each rod at opts.time (default last record) with velocity
@@ -512,14 +619,11 @@ function plot.shape(file, out, opts)
   local scale = opts.scale or (vmax > 0 and 0.08 * ext / vmax or 0)
   -- a cube around the rods, so the axes have equal scales
   local half = 0.6 * ext
-  local cmd = { "set xlabel 'x (µm)'", "set ylabel 'y (µm)'", "set zlabel 'z (µm)' rotate",
-                "set view 70, 30", "set ticslevel 0", "set key below" }
+  local cmd = { "set view 70, 30", "set ticslevel 0", "set format z '%g'" }
   for c, name in ipairs { "x", "y", "z" } do
     local mid = 0.5 * (lo[c] + hi[c])
     cmd[#cmd + 1] = string.format("set %srange [%.6g:%.6g]", name, mid - half, mid + half)
   end
-  cmd[#cmd + 1] = "set title " .. title(f, rods, string.format(
-    "t = %.4g s (arrows: velocity x %.3g s, max %.3g µm/s)", t[rec], scale, vmax)) .. " noenhanced"
   local blocks, parts, arrows = {}, {}, {}
   for _, s in ipairs(shapes) do
     local lines = {}
@@ -533,17 +637,19 @@ function plot.shape(file, out, opts)
       end
     end
     blocks[#blocks + 1] = { name = "S" .. s.rod.k, lines = lines }
-    parts[#parts + 1] = string.format("$S%d with lines lw 3 title %s noenhanced", s.rod.k,
-      plot.quote(#rods > 1 and "rod " .. s.rod.k or "rod"))
+    parts[#parts + 1] = string.format("$S%d with lines lw 3 lc rgb '%s' title 'rod %d'", s.rod.k,
+      colour(s.rod.k), s.rod.k)
   end
   blocks[#blocks + 1] = { name = "A", lines = arrows }
-  parts[#parts + 1] = "$A with vectors head filled lc rgb 'red' title 'velocity'"
+  parts[#parts + 1] = "$A with vectors head filled lc rgb '#b2182b' title 'velocity'"
   if #anchors > 0 then
     blocks[#blocks + 1] = { name = "T", lines = anchors }
     parts[#parts + 1] = "$T with points pt 7 ps 2 lc rgb 'black' title 'tether anchor'"
   end
   cmd[#cmd + 1] = "splot " .. table.concat(parts, ", ")
-  return gnuplot(out, blocks, table.concat(cmd, "\n"))
+  return gnuplot(out, blocks, table.concat(cmd, "\n"), opts, {
+    title = title(f, rods, string.format("t = %.4g s (arrows: velocity x %.3g s, max %.3g µm/s)", t[rec], scale, vmax)),
+    xlabel = "'x (µm)'", ylabel = "'y (µm)'", zlabel = "'z (µm)'" })
 end
 
 -- One energy component (opts.what, default "total") vs time for several
@@ -555,21 +661,27 @@ function plot.compare(files, out, opts)
   if type(files) ~= "table" then files = { files } end
   local what = opts.what or "total"
   local handles, owned <close> = prepare("compare", files, out, opts)
-  local blocks, parts = {}, {}
+  local times, series, top, last = {}, {}, 0, 0
   for i, f in ipairs(handles) do
     if analysis.units(f) ~= analysis.units(handles[1]) then
       error(string.format("plot.compare: %s and %s are in different unit systems", handles[1]:path(), f:path()), 2)
     end
-    local t = outfile.time(f)
-    local e = outfile.need(f, (opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/") .. what, { #t })
-    blocks[i] = { name = "C" .. i, lines = series_lines(t, { e }) }
-    local label = opts.labels and opts.labels[i] or tostring(f:path()):match("([^/]*)$")
-    parts[i] = string.format("$C%d with lines lw 2 title %s noenhanced", i, plot.quote(label))
+    times[i] = outfile.time(f)
+    series[i] = outfile.need(f, (opts.rod and "/rod" .. opts.rod .. "/energy/" or "/energy/") .. what, { #times[i] })
+    for r = 1, #times[i] do top = math.max(top, math.abs(series[i][r])) end
+    last = math.max(last, math.abs(times[i][#times[i]] or 0))
   end
-  return gnuplot(out, blocks, table.concat({
-    "set xlabel 'time t (s)'", "set ylabel " .. energy_label(handles[1], what .. " energy"), "set grid",
-    "set key below",
-    opts.linear and "" or LOG_Y, "plot " .. table.concat(parts, ", ") }, "\n"))
+  local scale, xlabel = time_axis { last }
+  local blocks, parts = {}, {}
+  for i, f in ipairs(handles) do
+    blocks[i] = { name = "C" .. i, lines = series_lines(times[i], { series[i] }, scale) }
+    local label = opts.labels and opts.labels[i] or tostring(f:path()):match("([^/]*)$")
+    parts[i] = string.format("$C%d with lines lw 2 lc rgb '%s' title %s noenhanced", i, colour(i), plot.quote(label))
+  end
+  -- a log axis from the largest value down: the curves of Fig. 4.4 span decades
+  return gnuplot(out, blocks, (opts.linear and energy_axis(top, true) or "set logscale y\nset format y '10^{%L}'")
+    .. "\nplot " .. table.concat(parts, ", "), opts,
+    { xlabel = xlabel, ylabel = energy_label(handles[1], what .. " energy") })
 end
 
 -- The fluid velocity in a plane through the rods at the record nearest
@@ -656,21 +768,24 @@ function plot.flow(file, out, opts)
     local lines = {}
     for k, p in ipairs(pos) do lines[k] = string.format("%.9g %.9g", p[i1], p[i2]) end
     blocks[#blocks + 1] = { name = "S" .. rods[i].k, lines = lines }
-    parts[#parts + 1] = string.format("$S%d with lines lw 3 lc rgb 'black' title %s noenhanced", rods[i].k,
-      plot.quote(#rods > 1 and "rod " .. rods[i].k or "rod"))
+    parts[#parts + 1] = string.format("$S%d with lines lw 3 lc rgb '%s' title 'rod %d'", rods[i].k,
+      colour(rods[i].k), rods[i].k)
   end
   local ax = { "x", "y", "z" }
   local vel = "/rod" .. rods[1].k .. "/velocities"
   local unit = outfile.attr(f, f:attrs(vel), vel, "units", "string") or "um/s"
   return gnuplot(out, blocks, table.concat({
-    string.format("set xlabel '%s (µm)'", ax[i1]), string.format("set ylabel '%s (µm)'", ax[i2]),
-    "set size ratio -1", "set key below",
+    "set size ratio -1",
+    -- the legend under the x label (the colour bar has the right), clear of it
+    "set key outside center bottom horizontal Left reverse samplen 2 height 1",
     string.format("set xrange [%.6g:%.6g]", c1 - half - h, c1 + half + h),
     string.format("set yrange [%.6g:%.6g]", c2 - half - h, c2 + half + h),
-    string.format("set cblabel %s", plot.quote("|u| (" .. unit .. ")")),
-    "set title " .. title(f, rods, string.format("flow in the plane %s = %.4g µm at t = %.4g s (arrows: in-plane u x %.3g s)",
-      ax[i3], at, t[rec], scale)) .. " noenhanced",
-    "plot " .. table.concat(parts, ", ") }, "\n"))
+    -- the file's unit, in µm like the axes
+    string.format("set cblabel %s noenhanced", plot.quote("|u| (" .. unit:gsub("%f[%a]um%f[%A]", "µm") .. ")")),
+    "plot " .. table.concat(parts, ", ") }, "\n"), opts, {
+    title = title(f, rods, string.format("flow in the plane %s = %.4g µm at t = %.4g s (arrows: in-plane u x %.3g s)",
+      ax[i3], at, t[rec], scale)),
+    xlabel = string.format("'%s (µm)'", ax[i1]), ylabel = string.format("'%s (µm)'", ax[i2]) })
 end
 
 -- name -> function, for rodlab plot

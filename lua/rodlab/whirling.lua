@@ -344,14 +344,16 @@ function whirling.stepping(P, given)
 end
 
 -- An x-y plot of several series { label =, points = { {x, y}, ... } } to
--- out (.png or .svg) with gnuplot: opts.xlabel, ylabel, title, logy, and
--- vlines = { { x =, label = }, ... } (vertical marks).
+-- out (.png, .svg, .pdf or .eps) with gnuplot: opts.xlabel, ylabel, title,
+-- logy, size and font (as rodlab.plot's), and vlines = { { x =, label = },
+-- ... } (vertical marks).
 function whirling.plot(out, series, opts)
-  local bad = require("rodlab.plot").output_problem(out)
+  local plot = require("rodlab.plot")
+  local bad = plot.output_problem(out)
   if bad then error("whirling.plot: output " .. bad, 2) end
-  local term = out:match("%.svg$") and "svg size 800,560 dynamic font 'sans,12'"
-    or out:match("%.png$") and "pngcairo size 1000,700 font 'sans,12'"
-    or error("whirling.plot: output '" .. out .. "' must end in .png or .svg", 2)
+  bad = opts.size and plot.size_problem(opts.size, out)
+  if bad then error("whirling.plot: size = " .. tostring(opts.size) .. ": " .. bad, 2) end
+  local term = plot.terminal(out, opts)
   local path = os.tmpname()
   local f = assert(io.open(path, "w"))
   local plots = {}

@@ -114,11 +114,105 @@ run plot bdf.h5 energy -o bdf.svg
 check "a bdf run's title: its method and rtol, no dt" \
   eval 'test "$status" -eq 0 && grep -q "eps = 0.5, bdf, rtol = 1e-05, n = 20" bdf.svg && ! grep -q "dt = 0" bdf.svg'
 
+# The look of every kind: title=, xlabel=, ylabel=, size=, font= reach
+# gnuplot's script (a stand-in gnuplot on PATH keeps a copy of it and runs
+# the real one), the legend sits outside the plot, one tick format per axis.
+real_gnuplot=$(command -v gnuplot)
+mkdir -p bin
+printf '#!/bin/sh\ncp "$1" "%s/script.gp"\nexec "%s" "$@"\n' "$tmp" "$real_gnuplot" >bin/gnuplot
+chmod +x bin/gnuplot
+look() { # FILE KIND OUT ARGS...: plot with the stand-in gnuplot
+  local file=$1 kind=$2 out=$3
+  shift 3
+  rm -f script.gp
+  PATH="$tmp/bin:$PATH" run plot "$file" "$kind" -o "$out" "$@"
+}
+for kind in energy nodes waveform curvature shape compare flow; do
+  file=two.h5
+  [ "$kind" = flow ] && file=flow.h5
+  look "$file" "$kind" "look $kind.png" "title=A 'quoted' title" "xlabel=my x" "ylabel=my y" size=640,480 font=Serif,9
+  check "$kind with title=, xlabel=, ylabel=, size=, font=: exit 0, nothing on stderr" \
+    eval 'test "$status" -eq 0 && test ! -s "$tmp/err"'
+  check "$kind: title= reaches gnuplot" grep -qF "set title 'A ''quoted'' title' noenhanced" script.gp
+  check "$kind: xlabel= and ylabel= reach gnuplot" \
+    eval "grep -qF \"set xlabel 'my x' noenhanced\" script.gp && grep -qF \"set ylabel 'my y' noenhanced\" script.gp"
+  check "$kind: size= and font= reach the terminal" grep -qF "size 640,480 font 'Serif,9'" script.gp
+  check "$kind: the PNG has that size" eval 'file "look $kind.png" | grep -q "640 x 480"'
+  check "$kind: the legend is outside the plot, not on the x label" grep -q "^set key outside" script.gp
+  check "$kind: one tick format on the x axis" grep -qF "set format x '%g'" script.gp
+  look "$file" "$kind" "bare $kind.png" title=
+  check "$kind: title= (empty) draws no title" eval 'test "$status" -eq 0 && grep -qx "unset title" script.gp'
+done
+look two.h5 energy e.png
+check "thesis energies are labelled in 10 fJ, not dag um^2 s^-2" \
+  eval 'grep -qF "energy E (10 fJ)" script.gp && ! grep -q "dag" script.gp'
+check "the time axis of a 0.3 ms run is in µs (ticks 0, 50, 100)" grep -qF "time t (µs)" script.gp
+cat >pn.lua <<'LUA'
+local rod = rodlab.rod { n = 20, ds = 0.1 }
+rod:intrinsic { 1, 0, 1.5 }
+local sim = rodlab.sim { rods = { rod }, mu = 8.9e-4, eps = 0.5, dt = 1e-7, units = "pN-um-s" }
+sim:run { steps = 200, output = "pn.h5", every = 100, progress = false }
+LUA
+"$rodlab" run pn.lua >/dev/null 2>&1
+look pn.h5 energy pn.png
+check "pN-um-s energies are labelled in pN µm" eval 'test "$status" -eq 0 && grep -qF "energy E (pN µm)" script.gp'
+look two.h5 shape s1.png rod=1
+check "the shape of one rod names it in the legend" grep -qF "title 'rod 1'" script.gp
+look flow.h5 flow f.png
+check "the flow's colour bar is in µm/s like the axes" \
+  eval 'grep -qF "|u| (µm/s)" script.gp && ! grep -q "cblabel.*um/s" script.gp'
+sed -e 's/steps = 300/steps = 200/' -e 's/overwrite = true/overwrite = true, record = { "forces" }/' \
+  "crafted/$evil.lua" >flow2.lua
+"$rodlab" run flow2.lua out=flow2.h5 >/dev/null 2>&1
+look flow2.h5 flow f2.png
+colours=$(grep -o "lc rgb '#[0-9a-f]*' title 'rod [12]'" script.gp | cut -d"'" -f2 | sort -u | wc -l)
+check "the flow draws each rod in its own colour, named ($colours colours)" \
+  eval "test $colours -eq 2 && grep -qF \"title 'rod 2'\" script.gp"
+look two.h5 nodes n.png
+colours=$(grep -o "lc rgb '#[0-9a-f]*' dt [0-9] title 'rod 1" script.gp | cut -d"'" -f2 | sort -u | wc -l)
+check "several rods: the curves of a rod share its colour ($colours)" test "$colours" -eq 1
+
+# .pdf and .eps by the extension (gnuplot's cairo terminals)
+if gnuplot -e 'set terminal' 2>&1 | grep -q pdfcairo; then
+  run plot two.h5 energy -o e.pdf size=16cm,10cm font=Helvetica,9
+  check "energy .pdf (pdfcairo) is made" eval 'test "$status" -eq 0 && head -c 5 e.pdf | grep -q "%PDF"'
+  run plot flow.h5 flow -o f.pdf
+  check "flow .pdf is made" eval 'test "$status" -eq 0 && head -c 5 f.pdf | grep -q "%PDF"'
+else
+  echo "note: this gnuplot has no pdfcairo terminal; .pdf not checked"
+fi
+if gnuplot -e 'set terminal' 2>&1 | grep -q epscairo; then
+  run plot two.h5 waveform -o w.eps
+  check "waveform .eps (epscairo) is made" eval 'test "$status" -eq 0 && head -c 40 w.eps | grep -q "EPSF"'
+else
+  echo "note: this gnuplot has no epscairo terminal; .eps not checked"
+fi
+run -e "local ok, e = pcall(require('rodlab.plot').energy, 'two.h5', 'x.pdf', { size = { 800, 600 } }) print(e)"
+check "plot.energy from Lua checks the size against the output" has out "for .pdf give each in cm or in"
+
+# A sweep's case files have = in their names: a file that exists is a
+# file, not an option; after -- every argument is a file.
+cp two.h5 "mu=8.9e-8_sigma=1e4.h5"
+run plot "mu=8.9e-8_sigma=1e4.h5" energy -o sw1.png
+check "a file named mu=..._sigma=....h5 is plotted" eval 'test "$status" -eq 0 && is_png sw1.png'
+run plot "$tmp/mu=8.9e-8_sigma=1e4.h5" energy -o sw2.png
+check "... by its absolute path too" eval 'test "$status" -eq 0 && is_png sw2.png'
+run plot energy -o sw3.png -- "mu=8.9e-8_sigma=1e4.h5"
+check "... and after --" eval 'test "$status" -eq 0 && is_png sw3.png'
+run plot compare -o sw4.svg -- "mu=8.9e-8_sigma=1e4.h5" two.h5
+check "compare of files after --" eval 'test "$status" -eq 0 && grep -q "mu=8.9e-8_sigma=1e4.h5" sw4.svg'
+run plot energy -o sw5.png -- "mu=1_missing.h5"
+check "a missing file after -- is a file that cannot be read (exit 1)" \
+  eval 'test "$status" -eq 1 && has err "mu=1_missing.h5"'
+run plot "mu=1_missing.h5" energy -o sw6.png
+check "a name with = that is no file is still an option (exit 2)" \
+  eval "test \$status -eq 2 && has err \"unknown option 'mu=1_missing.h5'\""
+
 # --help: every kind and every option
 run plot --help
 check "plot --help exits 0" test "$status" -eq 0
 for item in energy nodes waveform curvature shape compare flow rod= nodes= axis= times= time= scale= stride= \
-            linear= what= labels= plane= at= grid= -o; do
+            linear= what= labels= plane= at= grid= title= xlabel= ylabel= size= font= -o; do
   check "plot --help lists $item" has out "$item"
 done
 
@@ -135,7 +229,7 @@ usage_case() { # NAME TEXT ARGS...
 usage_case "a node beyond the rod" "node 31 is not in rod 1 (nodes 1-30)" two.h5 nodes -o x.png nodes=1,31 rod=1
 usage_case "node 0" "node 0 is not in rod 2" two.h5 nodes -o x.png nodes=0 rod=2
 usage_case "a rod the file lacks" "rod = 3: two.h5 has rods 1-2" two.h5 shape -o x.png rod=3
-usage_case "an unknown output type" "must end in .png or .svg" two.h5 energy -o x.pdf
+usage_case "an unknown output type" "must end in .png, .svg, .pdf or .eps" two.h5 energy -o x.gif
 usage_case "an option of another kind" "unknown option 'axis'" two.h5 energy -o x.png axis=x
 usage_case "an unknown option" "unknown option 'colour=red'" two.h5 energy -o x.png colour=red
 usage_case "a value of the wrong type" "nodes=a,b: expected K,K,..." two.h5 nodes -o x.png nodes=a,b
@@ -143,6 +237,9 @@ usage_case "a bad axis" "axis = w: must be x, y or z" two.h5 nodes -o x.png axis
 usage_case "stride 0" "stride = 0: must be at least 1" two.h5 shape -o x.png stride=0
 usage_case "a bad plane" "plane = zz: must be xz, xy or yz" flow.h5 flow -o x.png plane=zz
 usage_case "grid 1" "grid = 1: must be in 2..200" flow.h5 flow -o x.png grid=1
+usage_case "a .pdf size without a unit" "size = 800,600: for .pdf give each in cm or in" two.h5 energy -o x.pdf size=800,600
+usage_case "a .png size in cm" "size = 12cm,8cm: must be W,H in pixels" two.h5 energy -o x.png size=12cm,8cm
+usage_case "a size that is not W,H" "size = big: must be W,H" two.h5 energy -o x.png size=big
 usage_case "an unknown kind" "unknown plot 'spectrum'" two.h5 spectrum -o x.png
 usage_case "two files but not compare" "energy takes one file (got 2)" two.h5 two.h5 energy -o x.png
 usage_case "labels that do not match the files" "1 label(s) for 2 file(s)" two.h5 two.h5 compare -o x.png labels=a

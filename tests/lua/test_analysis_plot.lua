@@ -28,7 +28,7 @@ for kind, fn in pairs(plot.kinds) do
   T.check(ok, kind .. " svg: " .. tostring(err))
   T.check(starts_with(svg, "<?xml"), kind .. " wrote an SVG")
 end
-T.check(not pcall(plot.energy, h5, "out.pdf"), "an unknown output type is an error")
+T.check(not pcall(plot.energy, h5, "out.gif"), "an unknown output type is an error")
 T.check(not pcall(plot.nodes, h5, "x.png", { axis = "w" }), "an unknown axis is an error")
 
 -- options are checked against the file, and the errors name the caller's line
@@ -52,15 +52,15 @@ local function slurp(path)
   local fh <close> = assert(io.open(path, "rb"))
   return fh:read("a")
 end
-T.check(plot.unit("dag um^2 s^-2") == "dag um^{2} s^{-2}", "plot.unit: " .. plot.unit("dag um^2 s^-2"))
-T.check(slurp("test_plot_energy.svg"):find("energy (dag um</tspan>", 1, true) ~= nil, "energy axis in dag um^2 s^-2")
+T.check(plot.unit("dag um^2 s^-2") == "dag µm^{2} s^{-2}", "plot.unit: " .. plot.unit("dag um^2 s^-2"))
+T.check(slurp("test_plot_energy.svg"):find("energy E (10 fJ)", 1, true) ~= nil, "energy axis in 10 fJ")
 local pn_rod = rodlab.rod { n = 10, ds = 0.1 }
 pn_rod:moduli { a1 = 35, a2 = 35, a3 = 35, b1 = 8000, b2 = 8000, b3 = 8000 }
 pn_rod:intrinsic { 1, 0, math.pi / 2 }
 local pn = rodlab.sim { rods = { pn_rod }, mu = 8.9e-4, eps = 0.5, dt = 1e-7, units = "pN-um-s" }
 pn:run { steps = 20, output = "test_analysis_plot_pn.h5", every = 10, overwrite = true }
 plot.energy("test_analysis_plot_pn.h5", "test_plot_pn.svg")
-T.check(slurp("test_plot_pn.svg"):find("energy (pN um)", 1, true) ~= nil, "a pN-um-s file's energy axis in pN um")
+T.check(slurp("test_plot_pn.svg"):find("energy E (pN µm)", 1, true) ~= nil, "a pN-um-s file's energy axis in pN µm")
 ok, err = pcall(plot.compare, { h5, "test_analysis_plot_pn.h5" }, "mixed.png")
 T.check(not ok and err:find("different unit systems", 1, true), "compare refuses files of two systems: " .. tostring(err))
 

@@ -1,14 +1,17 @@
--- rodlab plot FILE.h5 [FILE.h5 ...] WHAT -o OUT.png|OUT.svg [name=value ...]
+-- rodlab plot FILE.h5 [FILE.h5 ...] WHAT -o OUT.png|.svg|.pdf|.eps [name=value ...]
 -- Draws one kind of plot (lua/rodlab/plot.lua) of a run's output file;
--- `compare` takes several files. --help lists every kind and option.
+-- `compare` takes several files. --help lists every kind and option. An
+-- argument that names an existing file is a file, even with an = in it (a
+-- sweep's case files are named mu=8.9e-8_sigma=1e4.h5), and so is every
+-- argument after --.
 -- Mistakes on the command line, options that do not fit the file (a node
 -- the rod lacks) included, print the message and the usage and exit 2; a
 -- file that cannot be read or a failing gnuplot exits 1. No traceback.
 local rodlab = require("rodlab")
 local plot = require("rodlab.plot")
 
-local synopsis = "usage: rodlab plot FILE.h5 WHAT -o OUT.png|OUT.svg [name=value ...]\n"
-  .. "       rodlab plot FILE.h5 FILE.h5 ... compare -o OUT.png|OUT.svg [name=value ...]"
+local synopsis = "usage: rodlab plot FILE.h5 WHAT -o OUT.png|.svg|.pdf|.eps [name=value ...] [-- FILE.h5 ...]\n"
+  .. "       rodlab plot FILE.h5 FILE.h5 ... compare -o OUT.png|.svg|.pdf|.eps [name=value ...]"
 
 -- The full help: the synopsis, every kind and every option with its kinds.
 local function help()
@@ -31,6 +34,7 @@ local function help()
       table.concat(kinds[name], ", "))
   end
   L[#L + 1] = ""
+  L[#L + 1] = "An argument naming an existing file is a file (mu=8.9e-8.h5 too), and so is every one after --."
   L[#L + 1] = "Exit status: 0 drawn, 1 a file could not be read or gnuplot failed, 2 bad command line."
   return table.concat(L, "\n")
 end
@@ -68,13 +72,28 @@ local parse = {
   integer = integer, integers = list_of(integer), number = tonumber, numbers = list_of(tonumber),
   boolean = function(v) return ({ ["true"] = true, ["false"] = false })[v] end,
   axis = word, plane = word, component = word, strings = list_of(word),
+  text = function(v) return v end, size = word, font = word,
 }
 
-local positional, out, opts = {}, nil, {}
+-- Whether a names a file that exists (then it is no option).
+local function exists(a)
+  local f = io.open(a, "r")
+  if f then f:close() end
+  return f ~= nil
+end
+
+-- positional: the words before --; after: the files after it
+local positional, after, out, opts = {}, nil, nil, {}
 local i = 1
 while i <= #arg do
   local a = arg[i]
-  if a == "-h" or a == "--help" then
+  if after then
+    after[#after + 1] = a
+  elseif a == "--" then
+    after = {}
+  elseif a:find("=", 1, true) and exists(a) then
+    positional[#positional + 1] = a
+  elseif a == "-h" or a == "--help" then
     print(help())
     return
   elseif a == "-o" then
@@ -94,8 +113,10 @@ while i <= #arg do
   end
   i = i + 1
 end
-if #positional < 2 or not out then usage_error("plot: needs FILE.h5, WHAT and -o OUT") end
+-- WHAT is the last word before -- (the files after it follow it)
 local what = table.remove(positional)
+table.move(after or {}, 1, #(after or {}), #positional + 1, positional)
+if not what or #positional < 1 or not out then usage_error("plot: needs FILE.h5, WHAT and -o OUT") end
 local fn = plot.kinds[what] or usage_error("plot: unknown plot '" .. what .. "'")
 if what ~= "compare" and #positional > 1 then
   usage_error(string.format("plot: %s takes one file (got %d); compare draws several", what, #positional))
@@ -111,7 +132,7 @@ for k, path in ipairs(positional) do
 end
 -- a file whose contents are not what the layout says raises (exit 1); an
 -- option that does not fit the file is a usage error (exit 2)
-local read, ok, msg = pcall(plot.check, files, what, opts)
+local read, ok, msg = pcall(plot.check, files, what, opts, out)
 if not read then runtime_error(ok) end
 if not ok then usage_error(msg) end
 local drawn, err = pcall(fn, what == "compare" and files or files[1], out, opts)
