@@ -81,7 +81,7 @@ install(TARGETS rodlab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY lua/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rodlab/lua)
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rodlab/scenarios)
 # the REPL's help reads them (lua/rodlab/repl.lua: ../docs from the library)
-install(FILES docs/lua-api.md docs/output.md DESTINATION ${CMAKE_INSTALL_DATADIR}/rodlab/docs)
+install(FILES docs/lua-api.md docs/output.md docs/analysis.md DESTINATION ${CMAKE_INSTALL_DATADIR}/rodlab/docs)
 
 enable_testing()
 add_subdirectory(tests)

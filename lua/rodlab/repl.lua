@@ -1,8 +1,10 @@
 -- What the REPL (src/cli/repl.c) does in Lua: results printed readably,
 -- help(x) with the documented signature, Tab completion. The help text is
--- docs/lua-api.md and docs/output.md themselves, read when first asked for:
--- a "### name" section gives the signature (its indented lines, or the
--- heading itself when it holds the parentheses) and the first paragraph;
+-- docs/lua-api.md, docs/output.md and docs/analysis.md themselves, read
+-- when first asked for: a "### name" section gives the signature (its
+-- indented lines, or the heading itself when it holds the parentheses) and
+-- the first paragraph; so does a "**`name(...)`**: text" paragraph and a
+-- table row "| `name(...)` | text |" (the Lua library modules' functions);
 -- a "### rod fields" section lists the fields (`rod.n`, ...) that Tab
 -- completes. tests/lua/test_repl.lua checks that every function and method
 -- of the module has a section, and every documented field exists.
@@ -38,7 +40,9 @@ local function sorted_keys(t, n)
   return keys
 end
 
-local MAX_ITEMS, MAX_DEPTH, WIDTH = 12, 4, 78
+local MAX_DEPTH, WIDTH = 4, 78
+-- the entries a table shows before it says how many it left out
+repl.max_items = 40
 
 -- The text of v, nested tables indented by indent; seen guards cycles.
 local function render(v, indent, depth, seen)
@@ -50,20 +54,22 @@ local function render(v, indent, depth, seen)
   seen[v] = true
   local n = rawlen(v)
   local items, shown = {}, 0
-  for i = 1, math.min(n, MAX_ITEMS) do
+  for i = 1, math.min(n, repl.max_items) do
     items[#items + 1] = render(rawget(v, i), indent .. "  ", depth + 1, seen)
     shown = shown + 1
   end
   local keys = sorted_keys(v, n)
   for _, k in ipairs(keys) do
-    if shown >= MAX_ITEMS then break end
+    if shown >= repl.max_items then break end
     local name = is_ident(k) and k or "[" .. scalar(k) .. "]"
     items[#items + 1] = name .. " = " .. render(rawget(v, k), indent .. "  ", depth + 1, seen)
     shown = shown + 1
   end
   seen[v] = nil
   local total = n + #keys
-  if total > shown then items[#items + 1] = ("... (%d entries)"):format(total) end
+  if total > shown then
+    items[#items + 1] = ("... %d more (%d entries; repl.max_items = %d)"):format(total - shown, total, repl.max_items)
+  end
   if #items == 0 then return "{}" end
   local flat = "{ " .. table.concat(items, ", ") .. " }"
   if #flat + #indent <= WIDTH and not flat:find("\n") then return flat end
@@ -92,13 +98,13 @@ local function docs_dir()
   return lua and lua .. "/../docs"
 end
 
-local DOC_FILES = { "lua-api.md", "output.md" }
+local DOC_FILES = { "lua-api.md", "output.md", "analysis.md" }
 
 -- Parses the sections of one markdown file into topics[name].
 local function parse(text, file, topics, fields, order)
   local lines = {}
   for line in (text .. "\n"):gmatch("([^\n]*)\n") do lines[#lines + 1] = line end
-  local i = 1
+  local i, section = 1, nil
   while i <= #lines do
     local title = lines[i]:match("^### (.+)$")
     if title then
@@ -106,7 +112,8 @@ local function parse(text, file, topics, fields, order)
       local j = i + 1
       if title:find("(", 1, true) then sig[1] = title end
       while j <= #lines and lines[j] == "" do j = j + 1 end
-      while j <= #lines and lines[j]:match("^    %S") do
+      -- the signature: indented lines, continuations indented further
+      while j <= #lines and lines[j]:match("^    +%S") do
         sig[#sig + 1] = lines[j]:sub(5)
         j = j + 1
       end
@@ -138,6 +145,21 @@ local function parse(text, file, topics, fields, order)
       end
       i = j
     else
+      -- "**`name(...)`**: text" or "| `name(...)` | text |": a library function
+      local sig, text = lines[i]:match("^%*%*`([%w_.:]+%b())`%*%*:?%s*(.*)$")
+      if not sig then sig, text = lines[i]:match("^| `([%w_.:]+%b())`[^|]*| (.-) |$") end
+      local name = sig and sig:match("^[%w_.:]+")
+      if name and name:find("[.:]") and not topics[name] then
+        local para = { text }
+        local j = i + 1
+        while not lines[i]:match("^|") and j <= #lines and lines[j] ~= "" and not lines[j]:match("^[#`|]") do
+          para[#para + 1] = lines[j]
+          j = j + 1
+        end
+        topics[name] = { title = section or name, signature = { sig }, text = table.concat(para, "\n"), file = file }
+        order[#order + 1] = name
+      end
+      section = lines[i]:match("^##+ (.+)$") or section
       i = i + 1
     end
   end
@@ -186,6 +208,16 @@ local function names_of_functions()
     end
   end
   if rodlab then walk(rodlab, "rodlab.", 0) end
+  -- the Lua library modules loaded so far, by the names their docs use
+  -- (whirling.run, plot.energy)
+  for mod, t in pairs(package.loaded) do
+    local short = type(mod) == "string" and mod:match("^rodlab%.([%w_]+)$")
+    if short and type(t) == "table" and t ~= rodlab then
+      for k, v in pairs(t) do
+        if type(k) == "string" and type(v) == "function" then names[v] = names[v] or short .. "." .. k end
+      end
+    end
+  end
   local reg = debug and debug.getregistry and debug.getregistry()
   for mtname, short in pairs(doc_type) do
     local m = reg and methods_of(reg[mtname])
@@ -294,9 +326,11 @@ local function resolve(path)
 end
 
 -- The names Tab may complete after v: its keys (and those of its __index
--- tables), for a rodlab object its methods and documented fields.
+-- tables), for a rodlab object its methods and documented fields, for a
+-- string (after ':') the string methods; a number has none.
 local function members(v, methods_only)
   local out, seen = {}, {}
+  if type(v) == "string" then v = methods_only and string or nil end
   local function add(name, value)
     if is_ident(name) and not seen[name] and (not methods_only or type(value) == "function") then
       seen[name] = true
@@ -327,6 +361,8 @@ end
 function repl.complete(text)
   local head, sep, word = text:match("^(.*)([.:])([%w_]*)$")
   local v
+  -- a '.' or ':' after no name ("(5):", "t[1]."): nothing to complete
+  if head == "" then return {} end
   if head then v = resolve(head) else v, word, head, sep = _G, text, "", "" end
   if v == nil then return {} end
   local out = {}

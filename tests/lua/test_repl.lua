@@ -50,7 +50,15 @@ end
 local h = repl.help_text(rodlab.sim)
 check(h:find("rodlab.sim{ rods = { rod, ... }, mu = MU, eps = EPS, dt = DT", 1, true),
       "help(rodlab.sim) has the signature: " .. h)
+check(h:find("Rods in one unbounded Stokes flow", 1, true), "help(rodlab.sim) has the first paragraph: " .. h)
+check(not h:find("\n%[, contact"), "help(rodlab.sim): the signature's continuation lines stay in the signature")
 check(repl.help_text(sim.run):find("sim:run{ t_end = T | steps = N", 1, true), "help(sim.run)")
+local wh = repl.help_text(require("rodlab.whirling").run)
+check(wh:find("whirling.run(P)", 1, true) and wh:find("The whirling library", 1, true),
+      "help(whirling.run) finds its row in docs/lua-api.md: " .. wh)
+local pe = repl.help_text(require("rodlab.plot").energy)
+check(pe:find("plot.energy(file, out", 1, true) and pe:find("docs/analysis.md", 1, true),
+      "help(plot.energy) finds its paragraph in docs/analysis.md: " .. pe)
 check(repl.help_text(rod.moduli):find("(docs/lua-api.md", 1, true), "help names its file")
 check(repl.help_text("file:read"):find("file:read(dataset) -> values, dims", 1, true),
       "help of a name from output.md")
@@ -70,7 +78,12 @@ cyc.self = cyc
 check(repl.format(cyc):find("<cycle", 1, true), "a cycle")
 local long = {}
 for i = 1, 100 do long[i] = i end
-check(repl.format(long):find("... (100 entries)", 1, true), "a long table is cut")
+local cut = repl.format(long)
+check(cut:find("\n  40,\n", 1, true) and not cut:find("\n  41,", 1, true), "a long table shows repl.max_items entries")
+check(cut:find("... 60 more (100 entries", 1, true), "... and says how many it left out: " .. cut:sub(-60))
+local mid = {}
+for i = 1, 20 do mid["k" .. i] = i end
+check(not repl.format(mid):find("more", 1, true), "20 entries are all shown (more than 12)")
 check(repl.format(rod:moduli()):find("a1 = 0.0035", 1, true), "rod:moduli()")
 check(repl.format(sim:energy()):find("^{\n  bend = "), "sim:energy() over several lines")
 check(repl.format("text") == "text" and repl.format(rod) == tostring(rod), "strings and objects")
@@ -86,6 +99,11 @@ check(has(repl.complete("test_rod.le"), "test_rod.length"), "rod.length complete
 check(has(repl.complete("rodlab.wave.he"), "rodlab.wave.helical"), "nested tables")
 check(has(repl.complete("string.for"), "string.format"), "a table of the standard library")
 check(#repl.complete("nosuch.x") == 0, "nothing after an unknown name")
+_G.test_num, _G.test_str = 5, "text"
+check(#repl.complete("test_num:") == 0 and #repl.complete("test_num.") == 0, "a number has no methods")
+check(#repl.complete("(5):") == 0 and #repl.complete(":") == 0 and #repl.complete(":up") == 0,
+      "':' after no name offers nothing (not the globals)")
+check(has(repl.complete("test_str:up"), "test_str:upper"), "a string's methods after ':'")
 local ran = false
 _G.test_trap = setmetatable({}, { __index = function() ran = true end })
 repl.complete("test_trap.x.y")
