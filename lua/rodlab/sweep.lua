@@ -375,6 +375,11 @@ local function record_path(dir, case) return dir .. "/" .. case.name .. ".result
 -- the indices of the cases skipped.
 local function run_share(spec, cases, part, nparts)
   local dir, records, skipped = spec.output, {}, {}
+  -- the overall count and ETA: this share's cases, the time of those run
+  local mine, ran, spent = 0, 0, 0
+  for _, case in ipairs(cases) do
+    if (case.index - 1) % nparts == part then mine = mine + 1 end
+  end
   for _, case in ipairs(cases) do
     if (case.index - 1) % nparts == part then
       local path, out = record_path(dir, case), dir .. "/" .. case.name .. ".h5"
@@ -398,10 +403,13 @@ local function run_share(spec, cases, part, nparts)
         rec.key = case.key
         write_file(path, encode(rec))
       end
-      print(string.format("sweep %s: case %d/%d %s: %s%s (%.2f s)", dir, case.index, #cases,
-        case.name, rec.status, rec.message and (": " .. rec.message:match("[^\n]*")) or "",
-        rec.seconds))
       records[#records + 1] = rec
+      if rec.status ~= "skipped" then ran, spent = ran + 1, spent + rec.seconds end
+      local left = (mine - #records) * (ran > 0 and spent / ran or 0)
+      print(string.format("sweep %s: case %d/%d %s: %s%s (%.2f s); %d/%d%s done%s", dir, case.index, #cases,
+        case.name, rec.status, rec.message and (": " .. rec.message:match("[^\n]*")) or "",
+        rec.seconds, #records, mine, nparts > 1 and " of this job's" or "",
+        #records < mine and ran > 0 and string.format(", ETA %dm%02ds", left // 60, math.floor(left % 60)) or ""))
     end
   end
   return records, skipped

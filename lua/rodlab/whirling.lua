@@ -257,7 +257,8 @@ function whirling.run(P)
     return false
   end
   local output = P.output and P.output ~= "" and P.output or nil
-  local opts = { t_end = P.t_end, progress = false }
+  -- progress on a terminal (sim:run's default): whirling runs take minutes
+  local opts = { t_end = P.t_end }
   if bdf then
     -- the samples are the records, the states interpolated at the multiples of sample_t
     output = output or os.tmpname() .. ".h5"
