@@ -257,7 +257,8 @@ function whirling.run(P)
     return false
   end
   local output = P.output and P.output ~= "" and P.output or nil
-  local opts = { t_end = P.t_end, progress = false }
+  -- progress on a terminal (sim:run's default): whirling runs take minutes
+  local opts = { t_end = P.t_end }
   if bdf then
     -- the samples are the records, the states interpolated at the multiples of sample_t
     output = output or os.tmpname() .. ".h5"
@@ -344,14 +345,16 @@ function whirling.stepping(P, given)
 end
 
 -- An x-y plot of several series { label =, points = { {x, y}, ... } } to
--- out (.png or .svg) with gnuplot: opts.xlabel, ylabel, title, logy, and
--- vlines = { { x =, label = }, ... } (vertical marks).
+-- out (.png, .svg, .pdf or .eps) with gnuplot: opts.xlabel, ylabel, title,
+-- logy, size and font (as rodlab.plot's), and vlines = { { x =, label = },
+-- ... } (vertical marks).
 function whirling.plot(out, series, opts)
-  local bad = require("rodlab.plot").output_problem(out)
+  local plot = require("rodlab.plot")
+  local bad = plot.output_problem(out)
   if bad then error("whirling.plot: output " .. bad, 2) end
-  local term = out:match("%.svg$") and "svg size 800,560 dynamic font 'sans,12'"
-    or out:match("%.png$") and "pngcairo size 1000,700 font 'sans,12'"
-    or error("whirling.plot: output '" .. out .. "' must end in .png or .svg", 2)
+  bad = opts.size and plot.size_problem(opts.size, out)
+  if bad then error("whirling.plot: size = " .. tostring(opts.size) .. ": " .. bad, 2) end
+  local term = plot.terminal(out, opts)
   local path = os.tmpname()
   local f = assert(io.open(path, "w"))
   local plots = {}
