@@ -234,6 +234,7 @@ static const struct {
 } param_sets[] = {
   {&rl_sim_param_set, 0, ""},
   {&rl_contact_param_set, offsetof(rl_sim_params, contact), "contact_"},
+  {&rl_drag_param_set, offsetof(rl_sim_params, drag), "drag_"},
 };
 #define NSETS (sizeof param_sets / sizeof *param_sets)
 

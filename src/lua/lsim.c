@@ -91,8 +91,8 @@ static void settle(lua_State *L, lsim *s) {
 }
 
 /* rodlab.sim's keys beside its parameter set's (step/params.h). */
-static const char *const sim_keys[] = {"rods", "threads", "contact", "warnings", "distribute",
-                                       NULL};
+static const char *const sim_keys[] = {"rods", "threads", "contact", "drag", "warnings",
+                                       "distribute", NULL};
 
 /* contact = { distance = d, stiffness = k } of the options at 1, or none. */
 static rl_contact read_contact(lua_State *L, const char *fn) {
@@ -109,6 +109,24 @@ static rl_contact read_contact(lua_State *L, const char *fn) {
   }
   lua_pop(L, 1);
   return c;
+}
+
+/* drag = { perp =, par =, rot = } of the options at 1 (hydrodynamics =
+   "local"), or none: each one not given is M51's default. */
+static rl_drag read_drag(lua_State *L, const char *fn) {
+  rl_drag d = {0, 0, 0};
+  lua_pushliteral(L, "drag");
+  int t = lua_rawget(L, 1);
+  if (t == LUA_TTABLE) {
+    rl_lua_check_param_keys(L, -1, "rodlab.sim drag", &rl_drag_param_set, NULL);
+    rl_lua_read_params(L, -1, "rodlab.sim drag", &rl_drag_param_set, &d, 0);
+  } else if (t != LUA_TNIL) {
+    char val[80];
+    luaL_error(L, "%s: 'drag' must be { perp =, par =, rot = }, got %s", fn,
+               rl_lua_describe(L, -1, val, sizeof val));
+  }
+  lua_pop(L, 1);
+  return d;
 }
 
 /* The sim's regime warnings (rl_sim_regime) into the table at -1. */
@@ -137,6 +155,7 @@ static int l_sim(lua_State *L) {
   rl_lua_read_params(L, 1, fn, &rl_sim_param_set, &p, (int)p.method);
   int threads = (int)rl_opt_range(L, 1, fn, "threads", 1, 0, 1, RL_POOL_MAX_THREADS);
   p.contact = read_contact(L, fn);
+  p.drag = read_drag(L, fn);
   int warn = rl_opt_boolean(L, 1, fn, "warnings", 1);
   int distribute = rl_opt_has(L, 1, "distribute") ? rl_opt_boolean(L, 1, fn, "distribute", 0) : -1;
   lua_pushliteral(L, "rods");

@@ -65,6 +65,12 @@ static void block_apply(const double M[36], const double v[6], double y[6]) {
 int rl_clamps_solve(size_t K, const rl_clamp_ref *refs, size_t nodes, const double *x,
                     double eps, double mu, double t, double *u, double *w, rl_reaction *out,
                     rl_err *err) {
+  return rl_clamps_solve_with(K, refs, nodes, x, eps, mu, t, u, w, out, NULL, NULL, err);
+}
+
+int rl_clamps_solve_with(size_t K, const rl_clamp_ref *refs, size_t nodes, const double *x,
+                         double eps, double mu, double t, double *u, double *w,
+                         rl_reaction *out, rl_mobility_fn fn, const void *ctx, rl_err *err) {
   if (K == 0) return RL_OK;
   int rc = RL_OK;
   double *E = malloc(K * 36 * sizeof *E), *l = malloc(K * 6 * sizeof *l);
@@ -105,7 +111,8 @@ int rl_clamps_solve(size_t K, const rl_clamp_ref *refs, size_t nodes, const doub
     for (size_t q = 0; q < K; q++) {
       const double *xq = x + 3 * refs[q].flat, *Eq = E + 36 * q;
       double r[3] = {xp[0] - xq[0], xp[1] - xq[1], xp[2] - xq[2]}, ml[6];
-      rl_mobility_block(r, eps, mu, Mb);
+      if (fn) fn(ctx, refs[p].flat, refs[q].flat, Mb);
+      else rl_mobility_block(r, eps, mu, Mb);
       block_apply(Mb, l + 6 * q, ml);
       for (int i = 0; i < 6; i++) rhs[i] -= ml[i];
       /* A_pq = Ep^T Mb Eq */
@@ -142,7 +149,17 @@ int rl_clamps_solve(size_t K, const rl_clamp_ref *refs, size_t nodes, const doub
     memcpy(src + 3 * (2 * K + q), Rq + 3, 3 * sizeof *src);
   }
   /* the reactions' flow everywhere (M16-M17), as any node's load */
-  for (size_t i = 0; i < nodes; i++) {
+  for (size_t i = 0; fn && i < nodes; i++) /* the other flow's, by its blocks */
+    for (size_t q = 0; q < K; q++) {
+      double d[6];
+      fn(ctx, i, refs[q].flat, Mb);
+      block_apply(Mb, R + 6 * q, d);
+      for (int c = 0; c < 3; c++) {
+        u[3 * i + c] += d[c];
+        w[3 * i + c] += d[3 + c];
+      }
+    }
+  for (size_t i = 0; !fn && i < nodes; i++) {
     double du[3], dw[3];
     rl_stokes_at(x + 3 * i, K, src, src + 3 * K, src + 6 * K, eps, mu, du, dw);
     for (int c = 0; c < 3; c++) {

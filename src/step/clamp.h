@@ -39,4 +39,14 @@ int rl_clamps_solve(size_t nclamps, const rl_clamp_ref *refs, size_t nodes, cons
                     double eps, double mu, double t, double *u, double *w, rl_reaction *out,
                     rl_err *err);
 
+/* The 6x6 mobility block (row-major, (u, w) at node p = M (g, m) at node q;
+   flat indices) of a flow other than the regularized blobs'. */
+typedef void (*rl_mobility_fn)(const void *ctx, size_t p, size_t q, double M[36]);
+/* rl_clamps_solve with the mobility fn (ctx its first argument) in place of
+   rl_mobility_block and the reactions' flow as fn's blocks times them; fn
+   NULL is rl_clamps_solve. */
+int rl_clamps_solve_with(size_t nclamps, const rl_clamp_ref *refs, size_t nodes,
+                         const double *x, double eps, double mu, double t, double *u, double *w,
+                         rl_reaction *out, rl_mobility_fn fn, const void *ctx, rl_err *err);
+
 #endif

@@ -49,9 +49,15 @@ int rl_sim_regime(const rl_sim *sim, rl_warn_fn fn, void *ctx) {
                   "'%s': a number meant for other units? (docs/PHYSICS.md, \"Units\")", p->mu,
                   p->mu / water, water, rl_units_label(sim->p.units, RL_Q_VISCOSITY),
                   rl_units_name(sim->p.units));
+  if (p->diagnostic == RL_DIAG_UNCOUPLED)
+    count += warn(fn, ctx, "diagnostic = \"uncoupled\": a diagnostic, not physics: the "
+                  "rotlets are off, so no torque moves a node and no force spins one "
+                  "(docs/model.md M52)");
   for (size_t i = 0; i < sim->nrods; i++) {
     const rl_rod *rod = sim->rods[i];
-    double ratio = p->eps / rl_rod_ds(rod);
+    /* the blobs' overlap: local drag has no blobs */
+    double ratio = p->hydrodynamics == RL_HYDRO_LOCAL ? RL_REGIME_EPS_DS_LOW
+                                                      : p->eps / rl_rod_ds(rod);
     rl_moduli md = rl_rod_moduli(rod);
     if (sim->p.units != RL_UNITS_THESIS && md.a[0] == 3.5e-3 && md.b[0] == 0.8)
       count += warn(fn, ctx, "rod %zu has the default moduli of thesis Table 4.2, which are in "
@@ -89,6 +95,10 @@ int rl_sim_regime(const rl_sim *sim, rl_warn_fn fn, void *ctx) {
 
 int rl_sim_mobility_condition(rl_sim *sim, double *cond, double *lmin, double *lmax,
                               rl_err *err) {
+  if (sim->p.hydrodynamics != RL_HYDRO_REGULARIZED || sim->p.diagnostic != RL_DIAG_NONE)
+    return rl_err_set(err, RL_EINVAL, "the mobility's condition (M48) is the regularized "
+                      "model's; this sim runs %s", sim->p.hydrodynamics == RL_HYDRO_LOCAL
+                      ? "hydrodynamics = \"local\"" : "diagnostic = \"uncoupled\"");
   if (sim->nodes > RL_SIM_MOBILITY_NMAX)
     return rl_err_set(err, RL_EINVAL, "the mobility of %zu nodes is too large to decompose "
                       "(at most %d nodes)", sim->nodes, RL_SIM_MOBILITY_NMAX);

@@ -15,6 +15,8 @@ static const char *const method_hints[] = {
   "method \"euler\" steps by 'dt'",
   "method \"bdf\" chooses its steps from 'rtol' and 'atol' (bounded by 'dt_max')"};
 const char *const rl_linsol_names[] = {"gmres", "local", "dense", NULL};
+const char *const rl_hydro_names[] = {"regularized", "local", NULL};
+const char *const rl_diagnostic_names[] = {"none", "uncoupled", NULL};
 
 #define EULER (1u << RL_EULER)
 #define BDF (1u << RL_BDF)
@@ -46,6 +48,11 @@ static const rl_param sim_params[] = {
    RL_SCOPE_FILE, rl_torque_names, "\"thesis\" or \"variational\""},
   {"units", RL_PT_NAME, SIM(units), RL_UNITS_THESIS, 0, RL_UNITS_COUNT - 1, 0, 0, RL_SCOPE_FILE,
    rl_units_names, "\"thesis\" or \"pN-um-s\""},
+  {"hydrodynamics", RL_PT_NAME, SIM(hydrodynamics), RL_HYDRO_REGULARIZED, 0, RL_HYDRO_LOCAL, 0, 0,
+   RL_SCOPE_FILE, rl_hydro_names, "\"regularized\" or \"local\""},
+  /* a diagnostic, not physics (M52): recorded as such in every file */
+  {"diagnostic", RL_PT_NAME, SIM(diagnostic), RL_DIAG_NONE, 0, RL_DIAG_UNCOUPLED, 0, 0,
+   RL_SCOPE_FILE, rl_diagnostic_names, "\"none\" or \"uncoupled\""},
 };
 
 #define CONTACT(f) offsetof(rl_contact, f)
@@ -56,9 +63,21 @@ static const rl_param contact_params[] = {
    RL_SCOPE_FILE, NULL, "a finite number >= 0"},
 };
 
+/* 0, the default: M51 for the sim's eps and longest rod */
+#define DRAG(f) offsetof(rl_drag, f)
+static const rl_param drag_params[] = {
+  {"perp", RL_PT_NUMBER, DRAG(perp), 0, 0, INFINITY, RL_PF_LO_OPEN | RL_PF_ZERO_DEFAULT, 0,
+   RL_SCOPE_FILE, NULL, "a positive drag per length"},
+  {"par", RL_PT_NUMBER, DRAG(par), 0, 0, INFINITY, RL_PF_LO_OPEN | RL_PF_ZERO_DEFAULT, 0,
+   RL_SCOPE_FILE, NULL, "a positive drag per length"},
+  {"rot", RL_PT_NUMBER, DRAG(rot), 0, 0, INFINITY, RL_PF_LO_OPEN | RL_PF_ZERO_DEFAULT, 0,
+   RL_SCOPE_FILE, NULL, "a positive rotational drag per length"},
+};
+
 const rl_param_set rl_sim_param_set = {"sim", sim_params, sizeof sim_params / sizeof *sim_params};
 const rl_param_set rl_contact_param_set = {"contact", contact_params,
                                            sizeof contact_params / sizeof *contact_params};
+const rl_param_set rl_drag_param_set = {"drag", drag_params, sizeof drag_params / sizeof *drag_params};
 
 const rl_param *rl_param_find(const rl_param_set *set, const char *key) {
   for (size_t i = 0; i < set->n; i++)

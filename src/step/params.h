@@ -58,6 +58,8 @@ typedef struct rl_param_set {
 /* The sets: the sim's own keys (rodlab.sim) and contact's (its contact = {...}). */
 extern const rl_param_set rl_sim_param_set;
 extern const rl_param_set rl_contact_param_set;
+/* The local drag's coefficients (its drag = {...}). */
+extern const rl_param_set rl_drag_param_set;
 
 /* The entry of key, or NULL. */
 const rl_param *rl_param_find(const rl_param_set *set, const char *key);
@@ -99,5 +101,7 @@ void rl_param_format(const rl_param *p, const void *values, char *buf, size_t le
 extern const char *const rl_method_names[];
 extern const char *const rl_torque_names[];
 extern const char *const rl_linsol_names[];
+extern const char *const rl_hydro_names[];
+extern const char *const rl_diagnostic_names[];
 
 #endif

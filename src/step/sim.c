@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "kernel/local.h"
+#include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "step/params.h"
 #include "step/clamp.h"
@@ -54,7 +56,34 @@ static int check_params(rl_sim_params *p, rl_err *err) {
   int rc = rl_param_check(&rl_sim_param_set, p, (int)p->method, err);
   if (rc == RL_OK && (rc = rl_param_check(&rl_contact_param_set, &p->contact, 0, err)))
     rl_err_wrap(err, rc, "contact");
-  return rc;
+  if (rc == RL_OK && (rc = rl_param_check(&rl_drag_param_set, &p->drag, 0, err)))
+    rl_err_wrap(err, rc, "drag");
+  if (rc) return rc;
+  if (p->hydrodynamics != RL_HYDRO_LOCAL && (p->drag.perp != 0 || p->drag.par != 0 ||
+                                             p->drag.rot != 0))
+    return rl_err_set(err, RL_EINVAL, "'drag' is an option of hydrodynamics = \"local\"");
+  if (p->hydrodynamics == RL_HYDRO_LOCAL && p->diagnostic != RL_DIAG_NONE)
+    return rl_err_set(err, RL_EINVAL, "'diagnostic' = \"%s\" is a diagnostic of hydrodynamics "
+                      "= \"regularized\": local drag has no rotlets",
+                      rl_diagnostic_names[p->diagnostic]);
+  return RL_OK;
+}
+
+/* M51: the local drag's coefficients not given, for a filament of radius
+   eps as long as the longest rod. */
+static int drag_defaults(rl_sim_params *p, rl_rod *const *rods, size_t nrods, rl_err *err) {
+  if (p->drag.perp != 0 && p->drag.par != 0 && p->drag.rot != 0) return RL_OK;
+  double q = 0;
+  for (size_t i = 0; i < nrods; i++) q = fmax(q, (double)(rl_rod_n(rods[i]) - 1) * rl_rod_ds(rods[i]));
+  rl_drag d;
+  if (rl_drag_default(p->mu, p->eps, q, &d))
+    return rl_err_set(err, RL_EINVAL, "hydrodynamics = \"local\": eps = %g is too thick for "
+                      "the default drag of a rod of length %g (ln(2 L/eps) <= 1/2): give "
+                      "drag = { perp =, par =, rot = }", p->eps, q);
+  if (p->drag.perp == 0) p->drag.perp = d.perp;
+  if (p->drag.par == 0) p->drag.par = d.par;
+  if (p->drag.rot == 0) p->drag.rot = d.rot;
+  return RL_OK;
 }
 
 rl_sim *rl_sim_new(const rl_sim_params *params, rl_rod *const *rods, size_t nrods,
@@ -82,7 +111,9 @@ rl_sim *rl_sim_new(const rl_sim_params *params, rl_rod *const *rods, size_t nrod
       return NULL;
     }
   }
-  if (check_params(&p, err)) return NULL;
+  if (check_params(&p, err) ||
+      (p.hydrodynamics == RL_HYDRO_LOCAL && drag_defaults(&p, rods, nrods, err)))
+    return NULL;
   rl_sim *sim = calloc(1, sizeof *sim);
   if (!sim) {
     rl_err_set(err, RL_ENOMEM, "no memory for the sim");
@@ -106,9 +137,10 @@ rl_sim *rl_sim_new(const rl_sim_params *params, rl_rod *const *rods, size_t nrod
   sim->loads_version = calloc(nrods, sizeof *sim->loads_version);
   sim->pool = rl_pool_new();
   sim->stokes = sim->pool ? rl_stokes_new(nodes, sim->pool) : NULL;
+  if (p.diagnostic == RL_DIAG_UNCOUPLED) sim->zeros = calloc(6 * nodes, sizeof(double));
   if (!sim->rods || !sim->offset || !sim->energy || !sim->version || !sim->stepped ||
       !sim->x || !sim->g || !sim->m || !sim->u || !sim->w || !sim->loads ||
-      !sim->loads_version || !sim->stokes) {
+      !sim->loads_version || !sim->stokes || (p.diagnostic == RL_DIAG_UNCOUPLED && !sim->zeros)) {
     rl_sim_free(sim);
     rl_err_set(err, RL_ENOMEM, "no memory for a sim of %zu nodes", nodes);
     return NULL;
@@ -147,6 +179,7 @@ void rl_sim_free(rl_sim *sim) {
   free(sim->u);
   free(sim->w);
   free(sim->parts);
+  free(sim->zeros);
   rl_stokes_free(sim->stokes);
   rl_pool_free(sim->pool);
   free(sim);
@@ -333,16 +366,79 @@ static int stokes_sums(rl_sim *sim, const double *g, const double *m, double *u,
                         err);
 }
 
+/* M50: local drag, rod by rod. */
+static void local_sums(rl_sim *sim, const double *g, const double *m, double *u, double *w) {
+  for (size_t i = 0; i < sim->nrods; i++) {
+    const rl_rod *rod = sim->rods[i];
+    size_t o = 3 * sim->offset[i];
+    rl_local_rod(&sim->p.drag, rl_rod_n(rod), rl_rod_ds(rod), rl_rod_frames(rod), g + o, m + o,
+                 u + o, w + o);
+  }
+}
+
+/* u and w at the nodes from the loads g, m by the sim's hydrodynamics: the
+   regularized sums, local drag (M50), or the diagnostic M52, whose u is
+   the sum of g alone and w that of m alone, bit for bit the full flow's
+   parts (rl_sim_velocity_parts). */
+static int flow_sums(rl_sim *sim, const double *g, const double *m, double *u, double *w,
+                     rl_err *err) {
+  if (sim->p.hydrodynamics == RL_HYDRO_LOCAL) {
+    local_sums(sim, g, m, u, w);
+    return RL_OK;
+  }
+  if (sim->p.diagnostic == RL_DIAG_UNCOUPLED) {
+    const double *zero = sim->zeros;
+    double *scratch = sim->zeros + 3 * sim->nodes;
+    int rc = stokes_sums(sim, g, zero, u, scratch, err);
+    return rc ? rc : stokes_sums(sim, zero, m, scratch, w, err);
+  }
+  return stokes_sums(sim, g, m, u, w, err);
+}
+
+/* The node of flat index p: its rod, and its index in it. */
+static size_t rod_of(const rl_sim *sim, size_t p, size_t *k) {
+  size_t i = sim->nrods - 1;
+  while (i > 0 && sim->offset[i] > p) i--;
+  *k = p - sim->offset[i];
+  return i;
+}
+
+/* The clamps' mobility blocks (rl_mobility_fn) of local drag (M50): a node's
+   own only. */
+static void local_block(const void *ctx, size_t p, size_t q, double M[36]) {
+  const rl_sim *sim = ctx;
+  size_t k, i = rod_of(sim, p, &k);
+  if (p != q) {
+    memset(M, 0, 36 * sizeof *M);
+    return;
+  }
+  rl_local_block(&sim->p.drag, rl_rod_n(sim->rods[i]), rl_rod_ds(sim->rods[i]),
+                 rl_rod_frames(sim->rods[i]), k, M);
+}
+
+/* and of the diagnostic M52: M41's blocks without their rotlets. */
+static void uncoupled_block(const void *ctx, size_t p, size_t q, double M[36]) {
+  const rl_sim *sim = ctx;
+  const double *xp = sim->x + 3 * p, *xq = sim->x + 3 * q;
+  double r[3] = {xp[0] - xq[0], xp[1] - xq[1], xp[2] - xq[2]};
+  rl_mobility_block(r, sim->p.eps, sim->p.mu, M);
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) M[6 * i + 3 + j] = M[6 * (3 + i) + j] = 0;
+}
+
 static int flow_held(rl_sim *sim, double t, rl_err *err) {
   int rc = forces_held(sim, t, err);
   if (rc || sim->flow_valid) return rc;
   for (size_t i = 0; i < sim->nrods; i++)
     memcpy(sim->x + 3 * sim->offset[i], rl_rod_positions(sim->rods[i]),
            3 * rl_rod_n(sim->rods[i]) * sizeof(double));
-  if ((rc = stokes_sums(sim, sim->g, sim->m, sim->u, sim->w, err))) return rc;
+  if ((rc = flow_sums(sim, sim->g, sim->m, sim->u, sim->w, err))) return rc;
+  const rl_mobility_fn block = sim->p.hydrodynamics == RL_HYDRO_LOCAL     ? local_block
+                               : sim->p.diagnostic == RL_DIAG_UNCOUPLED ? uncoupled_block
+                                                                        : NULL;
   if (sim->nclamps &&
-      (rc = rl_clamps_solve(sim->nclamps, sim->clamps, sim->nodes, sim->x, sim->p.eps, sim->p.mu,
-                            t, sim->u, sim->w, sim->reactions, err)))
+      (rc = rl_clamps_solve_with(sim->nclamps, sim->clamps, sim->nodes, sim->x, sim->p.eps,
+                                 sim->p.mu, t, sim->u, sim->w, sim->reactions, block, sim, err)))
     return rl_err_wrap(err, rc, "the clamps failed at step %ld (t = %.9g s)", sim->steps, t);
   compute_powers(sim);
   sim->stats.flow_evaluations++;
@@ -420,8 +516,8 @@ int rl_sim_velocity_parts(rl_sim *sim, rl_sim_parts *out, rl_err *err) {
   double *uf = sim->parts, *wf = uf + v, *ut = wf + v, *wt = ut + v, *ur = wt + v, *wr = ur + v;
   double *zero = wr + v, *gr = zero + v, *mr = gr + v;
   if (!sim->parts_valid) {
-    if ((rc = stokes_sums(sim, sim->g, zero, uf, wf, err)) ||
-        (rc = stokes_sums(sim, zero, sim->m, ut, wt, err)))
+    if ((rc = flow_sums(sim, sim->g, zero, uf, wf, err)) ||
+        (rc = flow_sums(sim, zero, sim->m, ut, wt, err)))
       return rc;
     sim->stats.flow_evaluations += 2;
     memset(ur, 0, v * sizeof *ur);
@@ -434,7 +530,7 @@ int rl_sim_velocity_parts(rl_sim *sim, rl_sim_parts *out, rl_err *err) {
           gr[3 * sim->clamps[q].flat + c] += sim->reactions[q].force[c];
           mr[3 * sim->clamps[q].flat + c] += sim->reactions[q].torque[c];
         }
-      if ((rc = stokes_sums(sim, gr, mr, ur, wr, err))) return rc;
+      if ((rc = flow_sums(sim, gr, mr, ur, wr, err))) return rc;
       sim->stats.flow_evaluations++;
     }
     sim->parts_valid = 1;
@@ -469,18 +565,34 @@ int rl_sim_set_clock(rl_sim *sim, long steps, double t, rl_err *err) {
 
 int rl_sim_flow_at(rl_sim *sim, size_t npoints, const double *points, double *u, double *w,
                    rl_err *err) {
+  if (sim->p.hydrodynamics == RL_HYDRO_LOCAL)
+    return rl_err_set(err, RL_EINVAL, "hydrodynamics = \"local\" has no flow away from the "
+                      "nodes");
   int rc = compute_flow(sim, sim->t, err); /* also brings sim->x up to date */
   if (rc) return rc;
+  const int split = sim->p.diagnostic == RL_DIAG_UNCOUPLED; /* M52 */
   for (size_t i = 0; i < npoints; i++) {
-    double wi[3], *wp = w ? w + 3 * i : wi;
-    rl_stokes_at(points + 3 * i, sim->nodes, sim->x, sim->g, sim->m, sim->p.eps, sim->p.mu,
-                 u + 3 * i, wp);
+    double wi[3], *wp = w ? w + 3 * i : wi, scratch[3];
+    if (split) {
+      rl_stokes_at(points + 3 * i, sim->nodes, sim->x, sim->g, sim->zeros, sim->p.eps,
+                   sim->p.mu, u + 3 * i, scratch);
+      rl_stokes_at(points + 3 * i, sim->nodes, sim->x, sim->zeros, sim->m, sim->p.eps,
+                   sim->p.mu, scratch, wp);
+    } else {
+      rl_stokes_at(points + 3 * i, sim->nodes, sim->x, sim->g, sim->m, sim->p.eps, sim->p.mu,
+                   u + 3 * i, wp);
+    }
     /* the clamps' reactions load the fluid too (M40) */
     for (size_t q = 0; q < sim->nclamps; q++) {
       const rl_reaction *r = &sim->reactions[q];
+      const double *xq = sim->x + 3 * sim->clamps[q].flat, zero[3] = {0, 0, 0};
       double uq[3], wq[3];
-      rl_stokes_at(points + 3 * i, 1, sim->x + 3 * sim->clamps[q].flat, r->force, r->torque,
-                   sim->p.eps, sim->p.mu, uq, wq);
+      if (split) {
+        rl_stokes_at(points + 3 * i, 1, xq, r->force, zero, sim->p.eps, sim->p.mu, uq, scratch);
+        rl_stokes_at(points + 3 * i, 1, xq, zero, r->torque, sim->p.eps, sim->p.mu, scratch, wq);
+      } else {
+        rl_stokes_at(points + 3 * i, 1, xq, r->force, r->torque, sim->p.eps, sim->p.mu, uq, wq);
+      }
       for (int c = 0; c < 3; c++) u[3 * i + c] += uq[c], wp[c] += wq[c];
     }
   }

@@ -11,6 +11,7 @@
 #include <stddef.h>
 
 #include "rod/loads.h"
+#include "kernel/local.h"
 #include "kernel/stokes_fast.h"
 #include "rod/rod.h"
 #include "step/clamp.h"
@@ -35,6 +36,19 @@ typedef enum rl_linsol {
                       evaluations per node per Jacobian (measured, far slower) */
 } rl_linsol;
 
+/* Which flow moves the nodes (docs/model.md M16-M18 or M50). */
+typedef enum rl_hydro {
+  RL_HYDRO_REGULARIZED, /* regularized Stokeslets, rotlets and dipoles of every node */
+  RL_HYDRO_LOCAL        /* local (resistive-force) drag of each node alone */
+} rl_hydro;
+
+/* A diagnostic, not physics (docs/model.md M52): the regularized flow with
+   a part of it switched off, to measure that part's effect. */
+typedef enum rl_diagnostic {
+  RL_DIAG_NONE,     /* the model as it is */
+  RL_DIAG_UNCOUPLED /* no rotlets: torques move no node, forces spin no node */
+} rl_diagnostic;
+
 typedef struct rl_sim_params {
   double mu;  /* viscosity */
   double eps; /* blob radius */
@@ -54,6 +68,12 @@ typedef struct rl_sim_params {
   rl_torque torque;
   rl_units units;
   rl_contact contact;
+  /* the flow (regularized, the default, or local drag with its per-length
+     coefficients: 0 = the default M51, filled in by rl_sim_new), and the
+     regularized flow's diagnostic switch (M52) */
+  rl_hydro hydrodynamics;
+  rl_drag drag;
+  rl_diagnostic diagnostic;
 } rl_sim_params;
 /* Every key, default, range and method of these is in step/params.h's
    rl_sim_param_set: the one home of the rules below. */

@@ -27,6 +27,7 @@ struct rl_sim {
   rl_pool *pool;
   rl_stokes *stokes;
   rl_sums sums;
+  double *zeros;             /* 6 * nodes under M52: 3 * nodes zeros, then scratch */
   rl_sums_hook hook;         /* or NULL: the distributed sums take over the fast ones */
   void *hook_ctx;
   double t;
