@@ -43,9 +43,9 @@ static void test_defaults(void) {
   rl_sim *sim = rl_sim_new(&p, &rod, 1, NULL);
   rl_drag d = rl_sim_params_get(sim).drag;
   double lg = log(2 * L / EPS);
-  CHECK_CLOSE(d.perp / (4 * PI * MU / (lg + 0.5)), 1, 1e-15);
-  CHECK_CLOSE(d.par / (2 * PI * MU / (lg - 0.5)), 1, 1e-15);
-  CHECK_CLOSE(d.rot / (2 * PI * MU * EPS * EPS), 1, 1e-15);
+  CHECK_CLOSE(d.perp / (4 * PI * MU / (lg + 0.5)), 1.0, 1e-15);
+  CHECK_CLOSE(d.par / (2 * PI * MU / (lg - 0.5)), 1.0, 1e-15);
+  CHECK_CLOSE(d.rot / (2 * PI * MU * EPS * EPS), 1.0, 1e-15);
   rl_sim_free(sim);
   /* given ones are kept; the missing one is the default */
   p.drag = (rl_drag){1e-6, 2e-6, 0};
