@@ -12,6 +12,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <hdf5.h>
+
 #include "check.h"
 #include "io/h5out.h"
 #include "io/h5read.h"
@@ -444,6 +446,41 @@ static void test_identity(void) {
 }
 
 /* A bdf file continued with other per-run settings: each /runs/K has its own. */
+/*
+** A file written before a key of the sim's table existed (here: its contact
+** and hydrodynamics attributes removed) ran with that key's default: it is
+** restored and continued by a sim at the default, refused, saying so, by
+** one that is not.
+*/
+static void test_older_file(void) {
+  const char *path = "test_restart_older.h5";
+  const rl_sim_params euler = {8.9e-8, 0.5, DT};
+  rl_err err;
+  run a;
+  rl_loads *la;
+  sim_of(&a, &euler, 0, &la);
+  CHECK(write_steps(&a, path, RL_H5_OVERWRITE, 0, &err) == RL_OK, "%s", err.msg);
+  hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+  CHECK(f >= 0 && H5Adelete(f, "contact_distance") >= 0 && H5Adelete(f, "contact_stiffness") >= 0 &&
+        H5Adelete(f, "hydrodynamics") >= 0, "the attributes removed");
+  H5Fclose(f);
+  CHECK(rl_h5_restore(a.sim, path, -1, NULL, &err) == RL_OK, "restored: %s", err.msg);
+  CHECK(write_steps(&a, path, RL_H5_APPEND, 0, &err) == RL_OK, "continued: %s", err.msg);
+  rl_sim_params p = euler;
+  p.contact.distance = 0.2, p.contact.stiffness = 1;
+  run b;
+  rl_loads *lb;
+  sim_of(&b, &p, 0, &lb);
+  CHECK(rl_h5_restore(b.sim, path, -1, NULL, &err) == RL_EINVAL &&
+        strstr(err.msg, "contact_distance = 0 in the file (not recorded: the file predates it"),
+        "%s", err.msg);
+  rl_sim_free(b.sim);
+  rl_rod_free(b.rod);
+  rl_sim_free(a.sim);
+  rl_rod_free(a.rod);
+  remove(path);
+}
+
 static void test_run_settings(void) {
   const char *path = "test_restart_rtol.h5";
   rl_sim_params p = {8.9e-8, 0.5, 0, RL_BDF};
@@ -479,6 +516,7 @@ static void test_run_settings(void) {
 
 int main(void) {
   test_identity();
+  test_older_file();
   test_run_settings();
   test_continue();
   test_restore_refusals();

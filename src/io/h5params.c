@@ -481,34 +481,37 @@ void h5_params_differ(char *buf, size_t len, size_t i, const rod_params *a,
   memcpy(ta.wave, tb.wave, sizeof ta.wave);
   if (!h5_params_equal(&ta, &tb))
     h5_differ(buf, len, "rod %zu: %zu tether(s) in the file (from step %lld), %zu in the sim, "
-           "or their nodes, stiffnesses or anchors h5_differ", i + 1, a->ntethers, from,
+           "or their nodes, stiffnesses or anchors differ", i + 1, a->ntethers, from,
            b->ntethers);
 }
 
-/* The file's value of settings entry e against the sim's v. */
+/* The file's value of settings entry e against the sim's v. A file written
+   before rodlab had the key ran with its default, and is compared as such. */
 static void setting_differ(char *buf, size_t len, hid_t file, const char *name,
                            const rl_param *e, double v) {
   char mine[64], theirs[80];
-  double x;
-  rl_param_format(e, v, mine, sizeof mine);
+  double x = e->def;
+  int recorded = 1;
   if (e->type == RL_PT_NAME) {
     char s[64];
     int value = -1;
-    if (h5_attr_read_string(file, name, s, sizeof s) < 0) {
-      h5_differ(buf, len, "the file does not record '%s' (the sim has %s)", name, mine);
+    if (H5Aexists(file, name) <= 0) recorded = 0;
+    else if (h5_attr_read_string(file, name, s, sizeof s) < 0 ||
+             rl_param_lookup_name(e, s, &value, NULL) != RL_OK) {
+      h5_differ(buf, len, "'%s' of the file is not one of %s", name, e->what);
       return;
-    }
-    if (rl_param_lookup_name(e, s, &value, NULL) == RL_OK && value == (int)v) return;
-    snprintf(theirs, sizeof theirs, "\"%s\"", s);
-  } else {
-    if (h5_attr_read(file, name, &x, 1) < 0) {
-      h5_differ(buf, len, "the file does not record '%s' (the sim has %s)", name, mine);
-      return;
-    }
-    if (x == v) return;
-    rl_param_format(e, x, theirs, sizeof theirs);
+    } else x = value;
+  } else if (H5Aexists(file, name) <= 0) {
+    recorded = 0;
+  } else if (h5_attr_read(file, name, &x, 1) < 0) {
+    h5_differ(buf, len, "'%s' of the file is not a number", name);
+    return;
   }
-  h5_differ(buf, len, "%s = %s in the file, %s in the sim", name, theirs, mine);
+  if (x == v) return;
+  rl_param_format(e, x, theirs, sizeof theirs);
+  rl_param_format(e, v, mine, sizeof mine);
+  h5_differ(buf, len, "%s = %s in the file%s, %s in the sim", name, theirs,
+            recorded ? "" : " (not recorded: the file predates it, so its default)", mine);
 }
 
 /* The clamps: their count, and each one's rod and node (from 1). */
