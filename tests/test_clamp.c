@@ -8,6 +8,7 @@
 #include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "step/clamp.h"
+#include "step/run.h"
 #include "step/sim.h"
 #include "util/vec3.h"
 
@@ -441,6 +442,144 @@ static void test_singular_clamps(void) {
   rl_rod_free(rod);
 }
 
+/* The whirling scenario's rod (scenarios/whirling.lua, small): n nodes along
+   +z from the origin, bowed by 0.01 um in x-z, frames on the tangent,
+   A = C = 3.5e-3, b = 0.8, clamped at node 1 by the given motor about z. */
+static rl_rod *whirling_rod(size_t n, rl_loads **loads, rl_motor_kind motor, double value,
+                            rl_motor_fn fn) {
+  const double ds = 0.1, L = (double)(n - 1) * ds, bow = 0.01;
+  double *x = malloc(3 * n * sizeof *x), *d = malloc(9 * n * sizeof *d);
+  for (size_t k = 0; k < n; k++) {
+    double s = (double)k * ds, f = atan(2 * bow * s / (L * L)), c = cos(f), sn = sin(f);
+    double xk[3] = {bow * (s / L) * (s / L), 0, s}, dk[9] = {c, 0, -sn, 0, 1, 0, sn, 0, c};
+    memcpy(x + 3 * k, xk, sizeof xk);
+    memcpy(d + 9 * k, dk, sizeof dk);
+  }
+  rl_rod *rod = rl_rod_new_points(n, ds, x, d, NULL);
+  free(x);
+  free(d);
+  rl_moduli mod = {{3.5e-3, 3.5e-3, 3.5e-3}, {0.8, 0.8, 0.8}};
+  CHECK(rod && rl_rod_set_moduli(rod, &mod, NULL) == RL_OK, "the whirling rod");
+  *loads = rl_loads_new(rod, NULL);
+  rl_clamp c;
+  rl_clamp_init(&c, rod, 0);
+  c.motor = motor;
+  c.axis[2] = 1;
+  c.value = value;
+  c.fn = fn;
+  CHECK(rl_loads_clamp(*loads, &c, NULL) == RL_OK, "clamp node 1");
+  return rod;
+}
+
+static int ramp_rate(void *ctx, double t, double *value, rl_err *err) {
+  *value = 2000 * t / 0.065; /* theta = 1000 t^2 / 0.065 */
+  return RL_OK;
+}
+
+static rl_sim *bdf_whirl(rl_rod **rod, rl_loads **loads, rl_motor_kind motor, double value,
+                         rl_motor_fn fn) {
+  *rod = whirling_rod(21, loads, motor, value, fn);
+  rl_sim_params p = {8.9e-8, 0.5, 0};
+  p.method = RL_BDF;
+  p.rtol = 1e-6;
+  rl_err err;
+  rl_sim *sim = rl_sim_new(&p, rod, 1, &err);
+  CHECK(sim && rl_sim_set_loads(sim, *loads, NULL) == RL_OK, "bdf sim: %s", err.msg);
+  return sim;
+}
+
+static int run_until(rl_sim *sim, double t_end) {
+  rl_run_opts o;
+  rl_run_opts_init(&o);
+  o.steps = -1;
+  o.t_end = t_end;
+  rl_run_result r;
+  rl_err err;
+  int rc = rl_run(sim, &o, &r, &err);
+  CHECK(rc == RL_OK, "run to %g: %s", t_end, err.msg);
+  return rc;
+}
+
+/* How far node 1's frame is from d0 turned by th about z. */
+static double frame_off(const rl_rod *rod, const double d0[9], double th) {
+  const double z[3] = {0, 0, 1}, *d = rl_rod_frames(rod);
+  double worst = 0;
+  for (int i = 0; i < 3; i++) {
+    double want[3];
+    turn(z, th, d0 + 3 * i, want);
+    for (int k = 0; k < 3; k++) worst = fmax(worst, fabs(d[3 * i + k] - want[k]));
+  }
+  return worst;
+}
+
+/* Under bdf a rate motor's frame is the prescribed rotation (it drifted by
+   1e-2 when it was integrated): after the run to 0.065 s and in an
+   interpolated state, to round-off of the 130 rad turned for a constant
+   rate, and for a rate function (a ramp), whose angle is integrated, to the
+   tolerance. The rod itself moves and the node stays put. */
+static void test_bdf_rate_exact(void) {
+  for (int ramp = 0; ramp < 2; ramp++) {
+    rl_rod *rod;
+    rl_loads *loads;
+    rl_sim *sim = bdf_whirl(&rod, &loads, RL_MOTOR_RATE, 2000, ramp ? ramp_rate : NULL);
+    double d0[9], x0[3];
+    memcpy(d0, rl_rod_frames(rod), sizeof d0);
+    memcpy(x0, rl_rod_positions(rod), sizeof x0);
+    run_until(sim, 0.065);
+    double t = rl_sim_time(sim), th = ramp ? 1000 * t * t / 0.065 : 2000 * t;
+    const double tol = ramp ? 1e-9 : 1e-12;
+    double off = frame_off(rod, d0, th);
+    printf("bdf %s rate: frame off by %.3g at t = %g\n", ramp ? "ramped" : "constant", off, t);
+    CHECK(off <= tol, "%s rate: frame off the prescribed rotation by %g at t = %g",
+          ramp ? "a ramped" : "a constant", off, t);
+    double t0, t1;
+    rl_sim_show_span(sim, &t0, &t1);
+    t = 0.5 * (t0 + t1);
+    rl_err err;
+    CHECK(rl_sim_show(sim, t, &err) == RL_OK, "show: %s", err.msg);
+    th = ramp ? 1000 * t * t / 0.065 : 2000 * t;
+    off = frame_off(rod, d0, th);
+    CHECK(off <= tol, "%s rate: the interpolated frame off by %g", ramp ? "ramped" : "constant",
+          off);
+    const double *x = rl_rod_positions(rod);
+    CHECK(x[0] == x0[0] && x[1] == x0[1] && x[2] == x0[2], "node 1 has not moved");
+    CHECK(fabs(x[3 * 20] - 0.01) > 1e-4, "the tip moved: x = %g", x[3 * 20]);
+    rl_sim_free(sim);
+    rl_loads_free(loads);
+    rl_rod_free(rod);
+  }
+}
+
+/* A torque motor is not prescribed: bdf integrates its node's spin, and
+   agrees with Euler (dt = 1e-7) on the frame to the tolerance. */
+static void test_bdf_torque_motor(void) {
+  rl_rod *rod, *erod;
+  rl_loads *loads, *eloads;
+  rl_sim *sim = bdf_whirl(&rod, &loads, RL_MOTOR_TORQUE, 2e-3, NULL);
+  erod = whirling_rod(21, &eloads, RL_MOTOR_TORQUE, 2e-3, NULL);
+  rl_err err;
+  rl_sim *esim = rl_sim_new(&thesis_p, &erod, 1, &err);
+  CHECK(esim && rl_sim_set_loads(esim, eloads, NULL) == RL_OK, "euler sim: %s", err.msg);
+  run_until(sim, 0.005);
+  CHECK(rl_sim_step(esim, 50000, &err) == RL_OK, "euler: %s", err.msg);
+  const double *d = rl_rod_frames(rod), *de = rl_rod_frames(erod);
+  double worst = 0;
+  for (int k = 0; k < 9; k++) worst = fmax(worst, fabs(d[k] - de[k]));
+  const rl_reaction *r, *re;
+  size_t nr;
+  CHECK(rl_sim_reactions(sim, &r, &nr, &err) == RL_OK && rl_sim_reactions(esim, &re, &nr, &err) ==
+        RL_OK, "reactions: %s", err.msg);
+  CHECK(fabs(r->rate) > 100 && fabs(r->rate - re->rate) < 1e-3 * fabs(re->rate) && worst < 1e-3,
+        "bdf's torque-driven frame off Euler's by %g, spin %g rad/s (Euler %g)", worst, r->rate,
+        re->rate);
+  rl_sim_free(sim);
+  rl_sim_free(esim);
+  rl_loads_free(loads);
+  rl_loads_free(eloads);
+  rl_rod_free(rod);
+  rl_rod_free(erod);
+}
+
 int main(void) {
   test_mobility_block();
   test_clamp_exact();
@@ -451,5 +590,7 @@ int main(void) {
   test_contact();
   test_refusals();
   test_singular_clamps();
+  test_bdf_rate_exact();
+  test_bdf_torque_motor();
   return check_report("test_clamp");
 }

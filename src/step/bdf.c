@@ -39,6 +39,17 @@ typedef struct rl_bdf_params {
   rl_linsol linsol;
 } rl_bdf_params;
 
+/* A rate motor's clamped node (M40): its frame is known, the clamp's frame
+   at t0 turned by theta(t) about the axis, so it is set, not integrated
+   (M36): theta = W (t - t0) for a constant rate, and for a rate function an
+   entry of the state after the nodes', theta' = rate(t). */
+typedef struct rl_bdf_motor {
+  size_t rod, clamp; /* the rod and the clamp's index in its loads */
+  size_t node;       /* over all rods */
+  double q0[4];      /* the node's quaternion at t0 */
+  long slot;         /* theta's entry after the nodes' (7 x nodes + slot), or -1 */
+} rl_bdf_motor;
+
 typedef struct rl_bdf {
   rl_sim *sim;
   rl_bdf_params p;
@@ -49,7 +60,6 @@ typedef struct rl_bdf {
   N_Vector ynew; /* the state at the end of a step, until it is checked */
   SUNMatrix A;   /* dense only */
   SUNLinearSolver ls;
-  int started;   /* CVodeInit done */
   int restart;   /* the rods, not y, hold the state to go on from */
   int showing;   /* the rods show a state other than y (rl_sim_show) */
   double t_prev, t_n;
@@ -62,6 +72,9 @@ typedef struct rl_bdf {
   long jac, lin, rej, loc;
   long setups;   /* of the tether preconditioner, this solver run */
   double *stiff; /* per node: its tethers' stiffness x the blob mobility */
+  rl_bdf_motor *motors; /* the rate motors' nodes, this solver run */
+  size_t nmotors, nextra; /* and the entries of y after the nodes' */
+  double t0;              /* the solver run's start */
 } rl_bdf;
 
 /*
@@ -117,12 +130,26 @@ static int weights(N_Vector yv, N_Vector wv, void *ud) {
     double *wi = w + 7 * sim->offset[i];
     for (size_t k = 0; k < 7 * rl_rod_n(sim->rods[i]); k++) wi[k] = k % 7 < 3 ? wx : wq;
   }
+  for (size_t k = 0; k < b->nextra; k++) w[7 * sim->nodes + k] = 1 / (b->p.rtol + b->p.atol);
   return 0;
 }
 
-/* The rods from a state vector (M36): positions, frames of the normalised
-   quaternions. */
-static void load(rl_sim *sim, const double *y) {
+/* The rate motor m's clamp (its loads may have moved it since the gather). */
+static const rl_clamp *motor_clamp(const rl_bdf *b, const rl_bdf_motor *m) {
+  return rl_loads_clamp_get(b->sim->loads[m->rod], m->clamp);
+}
+
+/* M36, M40: the rate motor's angle at t of the state y. */
+static double motor_angle(const rl_bdf *b, const rl_bdf_motor *m, double t, const double *y) {
+  const rl_clamp *c = motor_clamp(b, m);
+  return m->slot >= 0 ? y[7 * b->sim->nodes + (size_t)m->slot] : c->value * (t - b->t0);
+}
+
+/* The rods from a state vector at time t (M36): positions, frames of the
+   normalised quaternions; a rate motor's node turned by its angle from its
+   frame at t0, q = (cos th/2, sin th/2 axis) q0. */
+static void load(rl_bdf *b, double t, const double *y) {
+  rl_sim *sim = b->sim;
   for (size_t i = 0; i < sim->nrods; i++) {
     const double *yi = y + 7 * sim->offset[i];
     double *x = rl_rod_positions_mut(sim->rods[i]), *d = rl_rod_frames_mut(sim->rods[i]);
@@ -131,10 +158,23 @@ static void load(rl_sim *sim, const double *y) {
       rl_quat_frame(yi + 7 * k + 3, d + 9 * k);
     }
   }
+  for (size_t j = 0; j < b->nmotors; j++) {
+    const rl_bdf_motor *m = &b->motors[j];
+    const double *a = motor_clamp(b, m)->axis, *p = m->q0;
+    const double h = 0.5 * motor_angle(b, m, t, y), c = cos(h), sn = sin(h);
+    const double r[3] = {sn * a[0], sn * a[1], sn * a[2]};
+    double q[4], rxp[3];
+    rl_cross3(r, p + 1, rxp);
+    q[0] = c * p[0] - rl_dot3(r, p + 1);
+    for (int k = 0; k < 3; k++) q[1 + k] = c * p[1 + k] + p[0] * r[k] + rxp[k];
+    const size_t k = m->node - sim->offset[m->rod];
+    rl_quat_frame(q, rl_rod_frames_mut(sim->rods[m->rod]) + 9 * k);
+  }
 }
 
-/* The state vector of the rods. */
-static void store(const rl_sim *sim, double *y) {
+/* The state vector of the rods, the motors' angles 0 (at t0). */
+static void store(const rl_bdf *b, double *y) {
+  const rl_sim *sim = b->sim;
   for (size_t i = 0; i < sim->nrods; i++) {
     double *yi = y + 7 * sim->offset[i];
     const double *x = rl_rod_positions(sim->rods[i]), *d = rl_rod_frames(sim->rods[i]);
@@ -143,6 +183,74 @@ static void store(const rl_sim *sim, double *y) {
       rl_frame_quat(d + 9 * k, yi + 7 * k + 3);
     }
   }
+  for (size_t k = 0; k < b->nextra; k++) y[7 * sim->nodes + k] = 0;
+}
+
+/* Whether b->motors are the sim's rate motors, in their order: as
+   gather_motors would make them. */
+static int motors_current(const rl_bdf *b) {
+  const rl_sim *sim = b->sim;
+  size_t n = 0;
+  for (size_t i = 0; i < sim->nrods; i++)
+    for (size_t j = 0; sim->loads[i] && j < rl_loads_nclamps(sim->loads[i]); j++) {
+      const rl_clamp *c = rl_loads_clamp_get(sim->loads[i], j);
+      if (c->motor != RL_MOTOR_RATE) continue;
+      if (n == b->nmotors) return 0;
+      const rl_bdf_motor *m = &b->motors[n++];
+      if (m->rod != i || m->clamp != j || (m->slot >= 0) != (c->fn != NULL)) return 0;
+    }
+  return n == b->nmotors;
+}
+
+/* The sim's rate motors, their frames at t0 from the rods; *nextra: the
+   angles to integrate (the rate functions'). */
+static int gather_motors(rl_bdf *b, size_t *nextra, rl_err *err) {
+  rl_sim *sim = b->sim;
+  size_t n = 0;
+  *nextra = 0;
+  for (int pass = 0; pass < 2; pass++) {
+    n = *nextra = 0;
+    for (size_t i = 0; i < sim->nrods; i++)
+      for (size_t j = 0; sim->loads[i] && j < rl_loads_nclamps(sim->loads[i]); j++) {
+        const rl_clamp *c = rl_loads_clamp_get(sim->loads[i], j);
+        if (c->motor != RL_MOTOR_RATE) continue;
+        if (pass) {
+          rl_bdf_motor *m = &b->motors[n];
+          m->rod = i, m->clamp = j, m->node = sim->offset[i] + c->node;
+          m->slot = c->fn ? (long)*nextra : -1;
+          rl_frame_quat(rl_rod_frames(sim->rods[i]) + 9 * c->node, m->q0);
+        }
+        n++;
+        if (c->fn) ++*nextra;
+      }
+    if (!pass) {
+      rl_bdf_motor *a = realloc(b->motors, (n ? n : 1) * sizeof *a);
+      if (!a) return rl_err_set(err, RL_ENOMEM, "no memory for %zu motors", n);
+      b->motors = a;
+    }
+  }
+  b->nmotors = n;
+  return RL_OK;
+}
+
+/* M40: the rate motors' nodes are set, not integrated: their quaternions'
+   derivatives 0, their angles' the rates at t. */
+static int motor_derivative(rl_bdf *b, double t, double *f, rl_err *err) {
+  rl_sim *sim = b->sim;
+  for (size_t j = 0; j < b->nmotors; j++) {
+    const rl_bdf_motor *m = &b->motors[j];
+    memset(f + 7 * m->node + 3, 0, 4 * sizeof *f);
+    if (m->slot < 0) continue;
+    double rate;
+    rl_loads_hold(sim->loads[m->rod]);
+    int rc = rl_clamp_motor_value(motor_clamp(b, m), t, &rate, err);
+    rl_loads_release(sim->loads[m->rod]);
+    if (rc)
+      return rl_err_wrap(err, rc, "the motor of node %zu of rod %zu",
+                         m->node - sim->offset[m->rod] + 1, m->rod + 1);
+    f[7 * sim->nodes + (size_t)m->slot] = rate;
+  }
+  return RL_OK;
 }
 
 /* M36: X' = u, q' = 1/2 (0, w) q (quaternion product), for u and w given
@@ -167,12 +275,18 @@ static int rhs(realtype t, N_Vector yv, N_Vector fv, void *ud) {
   rl_bdf *b = ud;
   rl_sim *sim = b->sim;
   const double *y = N_VGetArrayPointer(yv);
-  load(sim, y);
+  double *f = N_VGetArrayPointer(fv);
+  load(b, t, y);
   if (rl_sim_eval(sim, t, &b->cb_err)) {
     b->cb_failed = 1;
     return -1;
   }
-  return derivative(sim->nodes, y, sim->u, sim->w, N_VGetArrayPointer(fv));
+  int rc = derivative(sim->nodes, y, sim->u, sim->w, f);
+  if (motor_derivative(b, t, f, &b->cb_err)) {
+    b->cb_failed = 1;
+    return -1;
+  }
+  return rc;
 }
 
 /* M37: the local model of the preconditioner, the right-hand side with
@@ -181,7 +295,8 @@ static int local_model(sunindextype n, realtype t, N_Vector yv, N_Vector fv, voi
   rl_bdf *b = ud;
   rl_sim *sim = b->sim;
   const double *y = N_VGetArrayPointer(yv);
-  load(sim, y);
+  double *f = N_VGetArrayPointer(fv);
+  load(b, t, y);
   if (rl_sim_eval_forces(sim, t, &b->cb_err)) {
     b->cb_failed = 1;
     return -1;
@@ -194,7 +309,12 @@ static int local_model(sunindextype n, realtype t, N_Vector yv, N_Vector fv, voi
     sim->w[j] = rmob * sim->m[j];
   }
   sim->flow_valid = 0;
-  return derivative(sim->nodes, y, sim->u, sim->w, N_VGetArrayPointer(fv));
+  int rc = derivative(sim->nodes, y, sim->u, sim->w, f);
+  if (motor_derivative(b, t, f, &b->cb_err)) {
+    b->cb_failed = 1;
+    return -1;
+  }
+  return rc;
 }
 
 /* The local model couples a node to its neighbours only: 7 + 6 entries of
@@ -227,7 +347,7 @@ static int tether_solve(realtype t, N_Vector y, N_Vector fy, N_Vector r, N_Vecto
   rl_bdf *b = ud;
   const double *rv = N_VGetArrayPointer(r);
   double *zv = N_VGetArrayPointer(z);
-  memcpy(zv, rv, 7 * b->sim->nodes * sizeof(double));
+  memcpy(zv, rv, (size_t)N_VGetLength(r) * sizeof(double));
   for (size_t j = 0; j < b->sim->nodes; j++)
     if (b->stiff[j] > 0)
       for (int c = 0; c < 3; c++) zv[7 * j + c] = rv[7 * j + c] / (1 + gamma * b->stiff[j]);
@@ -238,7 +358,7 @@ static int tether_solve(realtype t, N_Vector y, N_Vector fy, N_Vector r, N_Vecto
 static int energy_root(realtype t, N_Vector yv, realtype *g, void *ud) {
   rl_bdf *b = ud;
   rl_sim *sim = b->sim;
-  load(sim, N_VGetArrayPointer(yv));
+  load(b, t, N_VGetArrayPointer(yv));
   if (rl_sim_eval_forces(sim, t, &b->cb_err)) {
     b->cb_failed = 1;
     return -1;
@@ -254,48 +374,40 @@ static int cv_failed(rl_bdf *b, int flag, const char *what, rl_err *err) {
                     b->msg[0] ? ": " : "", b->msg);
 }
 
-static void bdf_destroy(void *self);
+/* CVODE's objects. */
+static void close_solver(rl_bdf *b) {
+  CVodeFree(&b->cv);
+  SUNLinSolFree(b->ls);
+  SUNMatDestroy(b->A);
+  N_VDestroy(b->y);
+  N_VDestroy(b->yout);
+  N_VDestroy(b->ynew);
+  b->ls = NULL, b->A = NULL, b->y = b->yout = b->ynew = NULL;
+}
 
-static void *bdf_create(rl_sim *sim, rl_err *err) {
-  rl_bdf *b = calloc(1, sizeof *b);
-  if (!b) {
-    rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator");
-    return NULL;
-  }
-  b->sim = sim;
-  const rl_sim_params *sp = &sim->p;
-  b->p = (rl_bdf_params){sp->rtol, sp->atol, sp->dt_max, sp->dt_init, sp->max_order, sp->linsol};
-  b->restart = 1;
-  const sunindextype n = (sunindextype)(7 * sim->nodes);
+/* A solver run from the rods as they are at sim->t, of 7 entries a node and
+   b->nextra angles. */
+static int open_solver(rl_bdf *b, rl_err *err) {
+  rl_sim *sim = b->sim;
+  const sunindextype n = (sunindextype)(7 * sim->nodes + b->nextra);
   int flag;
-  if (!(b->stiff = calloc(sim->nodes, sizeof *b->stiff)) ||
-      (flag = SUNContext_Create(NULL, &b->ctx)) || !(b->cv = CVodeCreate(CV_BDF, b->ctx)) ||
-      !(b->y = N_VNew_Serial(n, b->ctx))) {
-    rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator of %zu nodes", sim->nodes);
-    bdf_destroy(b);
-    return NULL;
-  }
+  if (!(b->cv = CVodeCreate(CV_BDF, b->ctx)) || !(b->y = N_VNew_Serial(n, b->ctx)))
+    return rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator of %zu nodes", sim->nodes);
   CVodeSetErrHandlerFn(b->cv, cv_error, b);
   b->y->ops->nvdotprod = b->y->ops->nvdotprodlocal = nv_dot; /* clones copy the ops */
   b->y->ops->nvwsqrsumlocal = nv_wsqrsum;
   b->y->ops->nvwrmsnorm = nv_wrmsnorm;
-  if (!(b->yout = N_VClone(b->y)) || !(b->ynew = N_VClone(b->y))) {
-    rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator of %zu nodes", sim->nodes);
-    bdf_destroy(b);
-    return NULL;
-  }
-  store(sim, N_VGetArrayPointer(b->y));
+  if (!(b->yout = N_VClone(b->y)) || !(b->ynew = N_VClone(b->y)))
+    return rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator of %zu nodes", sim->nodes);
+  store(b, N_VGetArrayPointer(b->y));
   const rl_bdf_params *p = &b->p;
   if ((flag = CVodeInit(b->cv, rhs, sim->t, b->y)) ||
       (flag = CVodeWFtolerances(b->cv, weights)) ||
       (flag = CVodeSetUserData(b->cv, b)) || (flag = CVodeSetMaxNumSteps(b->cv, 100000)) ||
       (flag = CVodeSetMaxOrd(b->cv, p->max_order)) ||
       (p->dt_max > 0 && (flag = CVodeSetMaxStep(b->cv, p->dt_max))) ||
-      (p->dt_init > 0 && (flag = CVodeSetInitStep(b->cv, p->dt_init)))) {
-    cv_failed(b, flag, "setting up CVODE", err);
-    bdf_destroy(b);
-    return NULL;
-  }
+      (p->dt_init > 0 && (flag = CVodeSetInitStep(b->cv, p->dt_init))))
+    return cv_failed(b, flag, "setting up CVODE", err);
   if (p->linsol == RL_LINSOL_DENSE) {
     b->A = SUNDenseMatrix(n, n, b->ctx);
     b->ls = b->A ? SUNLinSol_Dense(b->y, b->A, b->ctx) : NULL;
@@ -313,26 +425,42 @@ static void *bdf_create(rl_sim *sim, rl_err *err) {
     flag = b->ls ? CVodeSetLinearSolver(b->cv, b->ls, NULL) : -1;
     if (!flag) flag = CVodeSetPreconditioner(b->cv, tether_setup, tether_solve);
   }
-  if (flag) {
-    cv_failed(b, flag, "setting up the linear solver", err);
+  if (flag) return cv_failed(b, flag, "setting up the linear solver", err);
+  return RL_OK;
+}
+
+static void bdf_destroy(void *self);
+
+static void *bdf_create(rl_sim *sim, rl_err *err) {
+  rl_bdf *b = calloc(1, sizeof *b);
+  if (!b) {
+    rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator");
+    return NULL;
+  }
+  b->sim = sim;
+  const rl_sim_params *sp = &sim->p;
+  b->p = (rl_bdf_params){sp->rtol, sp->atol, sp->dt_max, sp->dt_init, sp->max_order, sp->linsol};
+  b->restart = 1;
+  b->t0 = sim->t;
+  if (!(b->stiff = calloc(sim->nodes, sizeof *b->stiff)) || SUNContext_Create(NULL, &b->ctx)) {
+    rl_err_set(err, RL_ENOMEM, "no memory for the bdf integrator of %zu nodes", sim->nodes);
     bdf_destroy(b);
     return NULL;
   }
-  b->started = 1;
+  if (gather_motors(b, &b->nextra, err) || open_solver(b, err)) {
+    bdf_destroy(b);
+    return NULL;
+  }
   return b;
 }
 
 static void bdf_destroy(void *self) {
   rl_bdf *b = self;
   if (!b) return;
-  CVodeFree(&b->cv);
-  SUNLinSolFree(b->ls);
-  SUNMatDestroy(b->A);
-  N_VDestroy(b->y);
-  N_VDestroy(b->yout);
-  N_VDestroy(b->ynew);
+  close_solver(b);
   SUNContext_Free(&b->ctx);
   free(b->stiff);
+  free(b->motors);
   free(b);
 }
 
@@ -377,11 +505,22 @@ static int restart(rl_bdf *b, rl_err *err) {
   run_counts(b, &jac, &lin, &rej, &loc);
   b->jac += jac, b->lin += lin, b->rej += rej, b->loc += loc;
   b->setups = 0;
-  store(sim, N_VGetArrayPointer(b->y));
-  int flag = CVodeReInit(b->cv, sim->t, b->y);
-  if (!flag && b->p.linsol == RL_LINSOL_LOCAL)
-    flag = CVBBDPrecReInit(b->cv, LOCAL_BAND, LOCAL_BAND, 0.0);
-  if (flag) return cv_failed(b, flag, "restarting CVODE", err);
+  size_t nextra;
+  b->restart = 1; /* until it succeeds */
+  int flag = gather_motors(b, &nextra, err);
+  if (flag) return flag;
+  b->t0 = sim->t;
+  if (nextra != b->nextra) { /* another number of angles: a solver of its own size */
+    close_solver(b);
+    b->nextra = nextra;
+    if ((flag = open_solver(b, err))) return flag;
+  } else {
+    store(b, N_VGetArrayPointer(b->y));
+    flag = CVodeReInit(b->cv, sim->t, b->y);
+    if (!flag && b->p.linsol == RL_LINSOL_LOCAL)
+      flag = CVBBDPrecReInit(b->cv, LOCAL_BAND, LOCAL_BAND, 0.0);
+    if (flag) return cv_failed(b, flag, "restarting CVODE", err);
+  }
   b->root_on = -1; /* set again below */
   b->restart = b->showing = 0;
   b->t_prev = b->t_n = sim->t;
@@ -417,7 +556,7 @@ static int finite_vector(N_Vector v) {
 /* Back to the solver's own state after a failure or a shown state. */
 static void resume(rl_bdf *b) {
   rl_sim *sim = b->sim;
-  load(sim, N_VGetArrayPointer(b->y));
+  load(b, b->t_n, N_VGetArrayPointer(b->y));
   sim->t = b->t_n;
   b->showing = 0;
   rl_sim_mark_stepped(sim);
@@ -427,7 +566,7 @@ static int bdf_step(void *self, long nsteps, rl_err *err) {
   rl_bdf *b = self;
   rl_sim *sim = b->sim;
   int rc;
-  if (b->restart || rl_sim_changed_outside(sim)) {
+  if (b->restart || rl_sim_changed_outside(sim) || !motors_current(b)) {
     if ((rc = restart(b, err))) return rc;
   } else if (b->showing) {
     resume(b);
@@ -492,7 +631,7 @@ static int bdf_step(void *self, long nsteps, rl_err *err) {
     b->ynew = y;
     if (after > before) b->t_prev = b->t_n;
     b->t_n = tcur;
-    load(sim, N_VGetArrayPointer(b->yout));
+    load(b, tret, N_VGetArrayPointer(b->yout));
     sim->t = tret;
     b->showing = tret != tcur;
     rl_sim_mark_stepped(sim);
@@ -516,7 +655,7 @@ static int bdf_step(void *self, long nsteps, rl_err *err) {
 static int bdf_show(void *self, double t, rl_err *err) {
   rl_bdf *b = self;
   rl_sim *sim = b->sim;
-  if (b->restart || rl_sim_changed_outside(sim)) {
+  if (b->restart || rl_sim_changed_outside(sim) || !motors_current(b)) {
     if (t == sim->t) return RL_OK;
     return rl_err_set(err, RL_EINVAL, "the rods changed since the last step: only their "
                       "current state (t = %.9g s) can be shown", sim->t);
@@ -530,7 +669,7 @@ static int bdf_show(void *self, double t, rl_err *err) {
   }
   int flag = CVodeGetDky(b->cv, t, 0, b->yout);
   if (flag) return cv_failed(b, flag, "interpolating", err);
-  load(sim, N_VGetArrayPointer(b->yout));
+  load(b, t, N_VGetArrayPointer(b->yout));
   sim->t = t;
   b->showing = 1;
   rl_sim_mark_stepped(sim);
@@ -540,7 +679,7 @@ static int bdf_show(void *self, double t, rl_err *err) {
 static void bdf_span(const void *self, double *t0, double *t1) {
   const rl_bdf *b = self;
   const rl_sim *sim = b->sim;
-  if (b->restart || rl_sim_changed_outside(sim)) {
+  if (b->restart || rl_sim_changed_outside(sim) || !motors_current(b)) {
     *t0 = *t1 = sim->t;
     return;
   }
