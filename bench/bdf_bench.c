@@ -183,14 +183,15 @@ static void table_4_3(int quick) {
   const struct {
     rl_linsol ls;
     const char *name;
-  } solvers[3] = {{RL_LINSOL_GMRES, "GMRES, tether precond."},
+  } solvers[4] = {{RL_LINSOL_GMRES, "GMRES, tether precond."},
                   {RL_LINSOL_LOCAL, "GMRES, local model"},
+                  {RL_LINSOL_BANDED, "GMRES, banded near field"},
                   {RL_LINSOL_DENSE, "dense DQ Jacobian, LU"}};
-  for (int i = 0; i < (quick ? 2 : 3); i++) {
+  for (int i = 0; i < (quick ? 3 : 4); i++) {
     run b;
     do_run(&rs, mu, RL_BDF, 1e-4, solvers[i].ls, 2e-4, NAN, NAN, &b);
     row(solvers[i].name, &b, ref2 && b.x ? max_diff(b.x, ref2, 300) / L : NAN);
-    if (solvers[i].ls == RL_LINSOL_LOCAL)
+    if (solvers[i].ls == RL_LINSOL_LOCAL || solvers[i].ls == RL_LINSOL_BANDED)
       printf("  %-28s + %ld evaluations of the local model (rod forces only)\n", "",
              b.st.local_evaluations);
     free(b.x);
@@ -274,6 +275,28 @@ static void case3(void) {
   rl_rod_free(rod);
 }
 
+/* The preconditioners side by side on one case: Krylov iterations per
+   Newton iteration, flows, CPU, and the end state's distance to gmres'. */
+static void preconditioners(const char *name, const rod_spec *rs, double mu, double rtol,
+                            double t_end) {
+  const rl_linsol ls[2] = {RL_LINSOL_GMRES, RL_LINSOL_BANDED};
+  run r[2];
+  printf("  %-34s %8s %6s %7s %7s %7s %9s %11s\n", name, "precond", "steps", "newton", "krylov",
+         "flows", "cpu s", "vs gmres/L");
+  for (int i = 0; i < 2; i++) {
+    do_run(rs, mu, RL_BDF, rtol, ls[i], t_end, NAN, NAN, &r[i]);
+    const double L = (double)(rs->n - 1) * DS;
+    printf("  %-34s %8s %6ld %7ld %7.2f %7ld %9.3f %11.3g%s%s\n", "", i ? "banded" : "gmres",
+           r[i].st.steps, r[i].st.newton_iterations,
+           (double)r[i].st.linear_iterations / (double)r[i].st.newton_iterations,
+           r[i].st.flow_evaluations, r[i].cpu,
+           r[0].x && r[i].x ? max_diff(r[i].x, r[0].x, 3 * rs->n) / L : NAN,
+           r[i].rc ? "  FAILED: " : "", r[i].rc ? r[i].msg : "");
+  }
+  free(r[0].x);
+  free(r[1].x);
+}
+
 /* Cost per simulated ms against M: the Table 4.3 rod for 0.2 ms. */
 static void scaling(void) {
   const size_t Ms[3] = {100, 250, 1000};
@@ -297,13 +320,19 @@ static void scaling(void) {
 int main(int argc, char **argv) {
   int quick = argc > 1 && strcmp(argv[1], "quick") == 0;
   printf("rodlab-bench-bdf: one thread; wall = CLOCK_MONOTONIC, cpu = clock()\n");
-  table_4_3(quick);
-  if (quick) return 0;
   double k25, t25, k13 = 0.1, t13 = 0.3; /* (r, p) = (1, 3) by M28: Sim 1 */
   from_rh(0.5, 2.5, &k25, &t25);
   const rod_spec sim8 = {100, {0}, 1, {k25, k25, t25, 2e4}, 0};
-  wave("Sim 8", &sim8, 8.9e-8, 10);
   const rod_spec sim14 = {100, {0}, 1, {k25, k25, t25, 1e4}, 5};
+  const rod_spec t43 = {100, {1, 0, RL_PI / 2}, 0, {0}, 0};
+  printf("\nPreconditioners (Krylov = GMRES iterations per Newton iteration):\n");
+  preconditioners("Table 4.3 to 5.4e-4 s, rtol 1e-3", &t43, 8.9e-8, 1e-3, 5.4e-4);
+  preconditioners("Sim 8, 3 periods, rtol 3e-4", &sim8, 8.9e-8, 3e-4, 3 * rl_wave_period(&sim8.w));
+  preconditioners("Sim 14 (b), 3 periods, rtol 1e-4", &sim14, 8.9e-8, 1e-4,
+                  3 * rl_wave_period(&sim14.w));
+  table_4_3(quick);
+  if (quick) return 0;
+  wave("Sim 8", &sim8, 8.9e-8, 10);
   wave("Sim 14 (reading (b): S ds = 5)", &sim14, 8.9e-8, 10);
   const rod_spec sim1 = {100, {0}, 1, {k13, k13, t13, 2e4}, 0};
   wave("Sim 1 at mu = 8.9e-7", &sim1, 8.9e-7, (int)floor(0.01 / rl_wave_period(&sim1.w)));

@@ -440,6 +440,35 @@ static void test_too_much_accuracy(void) {
   rl_rod_free(rod);
 }
 
+/* linsol = "banded" (M37) solves the same Newton systems by another
+   preconditioner: the trajectory is gmres' to the tolerance, at a few
+   times, and it counts its Newton iterations and model evaluations. */
+static void test_banded_same_trajectory(void) {
+  rl_rod *rods[2] = {standard_rod(), standard_rod()};
+  rl_sim *sims[2];
+  for (int i = 0; i < 2; i++) {
+    rl_sim_params p = {8.9e-8, 0.5, 0};
+    p.method = RL_BDF;
+    p.rtol = 1e-6;
+    p.linsol = i ? RL_LINSOL_BANDED : RL_LINSOL_GMRES;
+    sims[i] = rl_sim_new(&p, &rods[i], 1, &last_err);
+    CHECK(sims[i] != NULL, "sim: %s", last_err.msg);
+  }
+  for (int k = 1; k <= 3; k++) {
+    for (int i = 0; i < 2; i++) run_to(sims[i], 1e-4 * k);
+    double d = max_diff(rl_rod_positions(rods[0]), rl_rod_positions(rods[1]), 300) / 9.9;
+    CHECK(d < 1e-5, "banded off gmres by %g L at t = %g", d, 1e-4 * k);
+  }
+  rl_sim_stats st = rl_sim_stats_get(sims[1]);
+  CHECK(st.newton_iterations >= st.steps && st.local_evaluations > st.jacobians &&
+        st.jacobians > 0, "banded stats: %ld newton, %ld setups, %ld model evaluations",
+        st.newton_iterations, st.jacobians, st.local_evaluations);
+  for (int i = 0; i < 2; i++) {
+    rl_sim_free(sims[i]);
+    rl_rod_free(rods[i]);
+  }
+}
+
 int main(void) {
   test_failed_step_keeps_state();
   test_too_much_accuracy();
@@ -450,5 +479,6 @@ int main(void) {
   test_waves();
   test_errors_and_stats();
   test_determinism();
+  test_banded_same_trajectory();
   return check_report("test_bdf");
 }

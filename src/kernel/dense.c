@@ -65,3 +65,34 @@ int rl_dense_sym_extremes(size_t n, double *A, double *lmin, double *lmax, rl_er
   free(lambda);
   return rc;
 }
+
+_Static_assert(sizeof(lapack_int) == sizeof(int), "rl_band_*'s pivots are LAPACK's ints");
+
+static int check_band(size_t n, size_t kl, size_t ku, const char *routine, rl_err *err) {
+  if (n == 0 || n > INT_MAX / 4 || kl >= n || ku >= n || (2 * kl + ku + 1) > INT_MAX / n)
+    return rl_err_set(err, RL_EINVAL, "%s: a %zu x %zu band matrix of %zu + %zu diagonals does "
+                      "not fit LAPACK's counts", routine, n, n, kl, ku);
+  return RL_OK;
+}
+
+int rl_band_factor(size_t n, size_t kl, size_t ku, double *AB, int *piv, rl_err *err) {
+  int rc = check_band(n, kl, ku, "dgbtrf", err);
+  if (rc) return rc;
+  const lapack_int N = (lapack_int)n;
+  lapack_int info = LAPACKE_dgbtrf(LAPACK_COL_MAJOR, N, N, (lapack_int)kl, (lapack_int)ku, AB,
+                                   (lapack_int)(2 * kl + ku + 1), piv);
+  if (info > 0)
+    return rl_err_set(err, RL_EINVAL, "the %zu x %zu band matrix is singular (dgbtrf: pivot %d "
+                      "is zero)", n, n, (int)info);
+  return info < 0 ? bad_info(info, n, "dgbtrf", err) : RL_OK;
+}
+
+int rl_band_solve(size_t n, size_t kl, size_t ku, const double *AB, const int *piv, double *b,
+                  rl_err *err) {
+  int rc = check_band(n, kl, ku, "dgbtrs", err);
+  if (rc) return rc;
+  lapack_int info = LAPACKE_dgbtrs(LAPACK_COL_MAJOR, 'N', (lapack_int)n, (lapack_int)kl,
+                                   (lapack_int)ku, 1, AB, (lapack_int)(2 * kl + ku + 1), piv, b,
+                                   (lapack_int)n);
+  return info < 0 ? bad_info(info, n, "dgbtrs", err) : RL_OK;
+}

@@ -31,4 +31,17 @@ int rl_dense_sym_eigenvalues(size_t n, double *A, double *lambda, rl_err *err);
 /* The smallest and the largest eigenvalue of A, as rl_dense_sym_eigenvalues. */
 int rl_dense_sym_extremes(size_t n, double *A, double *lmin, double *lmax, rl_err *err);
 
+/*
+** The n x n band matrix A with kl sub- and ku super-diagonals, in LAPACK's
+** band storage for an LU: column-major, ldab = 2 kl + ku + 1 rows, A(i, j)
+** at AB[kl + ku + i - j + j ldab] (the first kl rows are the factors'
+** room). rl_band_factor overwrites AB by its LU with partial pivoting
+** (LAPACK dgbtrf, piv: n ints); rl_band_solve solves A z = b for one b
+** (overwritten by z) from them (dgbtrs). RL_EINVAL if A is singular or holds
+** a NaN.
+*/
+int rl_band_factor(size_t n, size_t kl, size_t ku, double *AB, int *piv, rl_err *err);
+int rl_band_solve(size_t n, size_t kl, size_t ku, const double *AB, const int *piv, double *b,
+                  rl_err *err);
+
 #endif

@@ -11,6 +11,7 @@
 ** step/integrator.h is its interface.
 */
 #include <float.h>
+#include <stdint.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -24,6 +25,8 @@
 #include <sunlinsol/sunlinsol_spgmr.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include "kernel/dense.h"
+#include "kernel/mobility.h"
 #include "kernel/stokes.h"
 #include "step/integrator.h"
 #include "step/sim_impl.h"
@@ -69,12 +72,21 @@ typedef struct rl_bdf {
   int cb_failed;
   char msg[512]; /* CVODE's last error message */
   /* counters of the solver runs before the last restart */
-  long jac, lin, rej, loc;
-  long setups;   /* of the tether preconditioner, this solver run */
+  long jac, lin, rej, loc, nni;
+  long setups;   /* of the tether or banded preconditioner, this solver run */
+  long local;    /* evaluations of the banded model, this solver run */
   double *stiff; /* per node: its tethers' stiffness x the blob mobility */
   rl_bdf_motor *motors; /* the rate motors' nodes, this solver run */
   size_t nmotors, nextra; /* and the entries of y after the nodes' */
   double t0;              /* the solver run's start */
+  /* linsol = "banded" (M37): the LU of I - gamma J of the near-field model
+     (band storage of half width bw, rl_band_factor's layout), the
+     mobility blocks of each node's neighbours within K on its rod, and
+     scratch of the state's size */
+  size_t bw, K;
+  double *LU, *mob, *ya, *f0, *f1, *inc, *bu, *bwv;
+  int *piv;
+  N_Vector ewt;
 } rl_bdf;
 
 /*
@@ -354,6 +366,124 @@ static int tether_solve(realtype t, N_Vector y, N_Vector fy, N_Vector r, N_Vecto
   return 0;
 }
 
+/*
+** M37, linsol = "banded": the near-field model of the right-hand side, the
+** rod forces (bend, twist, shear, stretch, tethers, loads) of y moved by the
+** mobility of each node's neighbours within K on its rod only (the self and
+** neighbour blocks of M41, taken at the state of the setup), a clamped node
+** held as its clamp holds it. Its Jacobian is banded: the forces of a node
+** depend on its neighbours, so f_j on nodes within K + 1.
+*/
+static int near_model(rl_bdf *b, double t, const double *y, double *f) {
+  rl_sim *sim = b->sim;
+  load(b, t, y);
+  b->local++;
+  if (rl_sim_eval_forces(sim, t, &b->cb_err)) {
+    b->cb_failed = 1;
+    return -1;
+  }
+  const size_t K = b->K, width = 2 * K + 1;
+  for (size_t i = 0; i < sim->nrods; i++) {
+    const size_t o = sim->offset[i], n = rl_rod_n(sim->rods[i]);
+    for (size_t j = 0; j < n; j++) {
+      double v[6] = {0, 0, 0, 0, 0, 0};
+      const size_t a = j > K ? j - K : 0, e = j + K < n ? j + K : n - 1;
+      for (size_t k = a; k <= e; k++) {
+        const double *M = b->mob + 36 * (width * (o + j) + K + k - j);
+        const double *g = sim->g + 3 * (o + k), *m = sim->m + 3 * (o + k);
+        for (int r = 0; r < 6; r++)
+          v[r] += M[6 * r] * g[0] + M[6 * r + 1] * g[1] + M[6 * r + 2] * g[2] +
+                  M[6 * r + 3] * m[0] + M[6 * r + 4] * m[1] + M[6 * r + 5] * m[2];
+      }
+      memcpy(b->bu + 3 * (o + j), v, 3 * sizeof *v);
+      memcpy(b->bwv + 3 * (o + j), v + 3, 3 * sizeof *v);
+    }
+  }
+  for (size_t q = 0; q < sim->nclamps; q++) { /* M40: held, or free to spin about the axis */
+    const rl_clamp *c = sim->clamps[q].clamp;
+    double *u = b->bu + 3 * sim->clamps[q].flat, *w = b->bwv + 3 * sim->clamps[q].flat;
+    const double spin = c->motor == RL_MOTOR_TORQUE ? rl_dot3(w, c->axis) : 0;
+    for (int k = 0; k < 3; k++) u[k] = 0, w[k] = spin * c->axis[k];
+  }
+  derivative(sim->nodes, y, b->bu, b->bwv, f);
+  if (motor_derivative(b, t, f, &b->cb_err)) {
+    b->cb_failed = 1;
+    return -1;
+  }
+  return 0;
+}
+
+/* The mobility blocks of the near-field model at the rods' positions. */
+static void near_mobility(rl_bdf *b) {
+  const rl_sim *sim = b->sim;
+  const size_t K = b->K, width = 2 * K + 1;
+  for (size_t i = 0; i < sim->nrods; i++) {
+    const size_t o = sim->offset[i], n = rl_rod_n(sim->rods[i]);
+    const double *x = rl_rod_positions(sim->rods[i]);
+    for (size_t j = 0; j < n; j++)
+      for (size_t k = j > K ? j - K : 0; k < n && k <= j + K; k++) {
+        double r[3] = {x[3 * j] - x[3 * k], x[3 * j + 1] - x[3 * k + 1], x[3 * j + 2] - x[3 * k + 2]};
+        double *M = b->mob + 36 * (width * (o + j) + K + k - j);
+        rl_mobility_block(r, sim->p.eps, sim->p.mu, M);
+        /* the Fejer window keeps the banded mobility positive definite
+           (Schur's product of two), as the full one is */
+        const double wk = 1 - (double)(j > k ? j - k : k - j) / (double)(K + 1);
+        for (int c = 0; c < 36; c++) M[c] *= wk;
+      }
+  }
+}
+
+/* J(i, j) in the band storage of half width bw (rl_band_factor's layout). */
+#define BAND(b, A, i, j) ((A)[2 * (b)->bw + (i) - (j) + (j) * (3 * (b)->bw + 1)])
+
+/* M37: J of the near-field model by difference quotients at every setup
+   (one kept over CVODE's reuse went stale: twice the iterations), columns
+   further apart than the band perturbed together (2 bw + 1 evaluations),
+   and the LU of I - gamma J. The motors' angles are left out (J's rows and
+   columns of them 0). */
+static int banded_setup(realtype t, N_Vector yv, N_Vector fy, booleantype jok,
+                        booleantype *jcur, realtype gamma, void *ud) {
+  rl_bdf *b = ud;
+  rl_sim *sim = b->sim;
+  const size_t n = 7 * sim->nodes, bw = b->bw, ld = 3 * bw + 1;
+  const double *y = N_VGetArrayPointer(yv);
+  b->setups++;
+  load(b, t, y);
+  near_mobility(b);
+  if (CVodeGetErrWeights(b->cv, b->ewt) || near_model(b, t, y, b->f0)) goto failed;
+  const double *ewt = N_VGetArrayPointer(b->ewt), srur = sqrt(DBL_EPSILON);
+  for (size_t j = 0; j < n; j++) b->inc[j] = srur * fmax(fabs(y[j]), 1 / ewt[j]);
+  memset(b->LU, 0, n * ld * sizeof *b->LU);
+  memcpy(b->ya, y, (size_t)N_VGetLength(yv) * sizeof *b->ya);
+  const size_t groups = 2 * bw + 1 < n ? 2 * bw + 1 : n;
+  for (size_t g = 0; g < groups; g++) {
+    for (size_t j = g; j < n; j += groups) b->ya[j] = y[j] + b->inc[j];
+    if (near_model(b, t, b->ya, b->f1)) goto failed;
+    for (size_t j = g; j < n; j += groups) {
+      b->ya[j] = y[j];
+      for (size_t i = j > bw ? j - bw : 0; i < n && i <= j + bw; i++)
+        BAND(b, b->LU, i, j) = (i == j) - gamma * (b->f1[i] - b->f0[i]) / b->inc[j];
+    }
+  }
+  *jcur = SUNTRUE;
+  /* recoverable: CVODE tries again with a smaller step */
+  return rl_band_factor(n, bw, bw, b->LU, b->piv, NULL) ? 1 : 0;
+failed:
+  if (!b->cb_failed) rl_err_set(&b->cb_err, RL_EINVAL, "bdf: the error weights are not set");
+  b->cb_failed = 1;
+  return -1;
+}
+
+/* z = (I - gamma J)^-1 r from the setup's LU; the motors' angles as they are. */
+static int banded_solve(realtype t, N_Vector y, N_Vector fy, N_Vector r, N_Vector z,
+                        realtype gamma, realtype delta, int lr, void *ud) {
+  rl_bdf *b = ud;
+  const size_t n = 7 * b->sim->nodes;
+  double *zv = N_VGetArrayPointer(z);
+  memcpy(zv, N_VGetArrayPointer(r), (size_t)N_VGetLength(r) * sizeof *zv);
+  return rl_band_solve(n, b->bw, b->bw, b->LU, b->piv, zv, NULL) ? 1 : 0;
+}
+
 /* M38: the energy root, E_total(t, y) - E. */
 static int energy_root(realtype t, N_Vector yv, realtype *g, void *ud) {
   rl_bdf *b = ud;
@@ -382,7 +512,42 @@ static void close_solver(rl_bdf *b) {
   N_VDestroy(b->y);
   N_VDestroy(b->yout);
   N_VDestroy(b->ynew);
-  b->ls = NULL, b->A = NULL, b->y = b->yout = b->ynew = NULL;
+  N_VDestroy(b->ewt);
+  b->ls = NULL, b->A = NULL, b->y = b->yout = b->ynew = b->ewt = NULL;
+  double **band[] = {&b->LU, &b->mob, &b->ya, &b->f0, &b->f1, &b->inc, &b->bu, &b->bwv};
+  for (size_t k = 0; k < sizeof band / sizeof *band; k++) {
+    free(*band[k]);
+    *band[k] = NULL;
+  }
+  free(b->piv);
+  b->piv = NULL;
+}
+
+/* The banded preconditioner's arrays (M37), for K neighbours each side. */
+static int open_banded(rl_bdf *b, rl_err *err) {
+  const rl_sim *sim = b->sim;
+  const size_t nodes = sim->nodes, n = 7 * nodes, len = n + b->nextra;
+  size_t longest = 1;
+  for (size_t i = 0; i < sim->nrods; i++)
+    if (rl_rod_n(sim->rods[i]) > longest) longest = rl_rod_n(sim->rods[i]);
+  /* the neighbours within 2 eps: the blobs that overlap (docs/PERFORMANCE.md) */
+  double ds = INFINITY;
+  for (size_t i = 0; i < sim->nrods; i++) ds = fmin(ds, rl_rod_ds(sim->rods[i]));
+  const double k = ceil(2 * sim->p.eps / ds);
+  b->K = k < (double)(longest - 1) ? (size_t)k : longest - 1;
+  b->bw = 7 * (b->K + 1) + 6;
+  if (b->bw > n - 1) b->bw = n - 1;
+  const size_t ld = 3 * b->bw + 1;
+  if (ld > SIZE_MAX / sizeof(double) / n || !(b->LU = malloc(n * ld * sizeof *b->LU)) ||
+      !(b->mob = malloc(nodes * (2 * b->K + 1) * 36 * sizeof *b->mob)) ||
+      !(b->ya = malloc(len * sizeof *b->ya)) || !(b->f0 = malloc(len * sizeof *b->f0)) ||
+      !(b->f1 = malloc(len * sizeof *b->f1)) || !(b->inc = malloc(n * sizeof *b->inc)) ||
+      !(b->bu = malloc(3 * nodes * sizeof *b->bu)) ||
+      !(b->bwv = malloc(3 * nodes * sizeof *b->bwv)) || !(b->piv = malloc(n * sizeof *b->piv)) ||
+      !(b->ewt = N_VClone(b->y)))
+    return rl_err_set(err, RL_ENOMEM, "no memory for the banded preconditioner of %zu nodes "
+                      "(%zu x %zu band)", nodes, n, 2 * b->bw + 1);
+  return RL_OK;
 }
 
 /* A solver run from the rods as they are at sim->t, of 7 entries a node and
@@ -417,6 +582,11 @@ static int open_solver(rl_bdf *b, rl_err *err) {
     flag = b->ls ? CVodeSetLinearSolver(b->cv, b->ls, NULL) : -1;
     if (!flag) flag = CVBBDPrecInit(b->cv, n, LOCAL_BAND, LOCAL_BAND, LOCAL_BAND, LOCAL_BAND,
                                     0.0, local_model, NULL);
+  } else if (p->linsol == RL_LINSOL_BANDED) {
+    if ((flag = open_banded(b, err))) return flag;
+    b->ls = SUNLinSol_SPGMR(b->y, SUN_PREC_RIGHT, 10, b->ctx);
+    flag = b->ls ? CVodeSetLinearSolver(b->cv, b->ls, NULL) : -1;
+    if (!flag) flag = CVodeSetPreconditioner(b->cv, banded_setup, banded_solve);
   } else {
     /* Krylov spaces of 10: with CVODE's default of 5 the tethered waves'
        Newton iterations failed often (Sim 14: 87 retried steps in 3 periods,
@@ -465,9 +635,10 @@ static void bdf_destroy(void *self) {
 }
 
 /* The counters of the current solver run. */
-static void run_counts(const rl_bdf *b, long *jac, long *lin, long *rej, long *loc) {
+static void run_counts(const rl_bdf *b, long *jac, long *lin, long *rej, long *loc,
+                       long *nni) {
   long etf = 0, ncf = 0;
-  *jac = *lin = *loc = 0;
+  *jac = *lin = *loc = *nni = 0;
   switch (b->p.linsol) {
   case RL_LINSOL_DENSE:
     CVodeGetNumJacEvals(b->cv, jac);
@@ -481,7 +652,13 @@ static void run_counts(const rl_bdf *b, long *jac, long *lin, long *rej, long *l
     *jac = b->setups;
     CVodeGetNumLinIters(b->cv, lin);
     break;
+  case RL_LINSOL_BANDED:
+    *jac = b->setups;
+    *loc = b->local;
+    CVodeGetNumLinIters(b->cv, lin);
+    break;
   }
+  CVodeGetNumNonlinSolvIters(b->cv, nni);
   CVodeGetNumErrTestFails(b->cv, &etf);
   CVodeGetNumNonlinSolvConvFails(b->cv, &ncf);
   *rej = etf + ncf;
@@ -489,8 +666,9 @@ static void run_counts(const rl_bdf *b, long *jac, long *lin, long *rej, long *l
 
 static void bdf_stats(const void *self, rl_sim_stats *st) {
   const rl_bdf *b = self;
-  long jac, lin, rej, loc;
-  run_counts(b, &jac, &lin, &rej, &loc);
+  long jac, lin, rej, loc, nni;
+  run_counts(b, &jac, &lin, &rej, &loc, &nni);
+  st->newton_iterations = b->nni + nni;
   st->jacobians = b->jac + jac;
   st->linear_iterations = b->lin + lin;
   st->rejected = b->rej + rej;
@@ -501,10 +679,10 @@ static void bdf_stats(const void *self, rl_sim_stats *st) {
    order 1). */
 static int restart(rl_bdf *b, rl_err *err) {
   rl_sim *sim = b->sim;
-  long jac, lin, rej, loc;
-  run_counts(b, &jac, &lin, &rej, &loc);
-  b->jac += jac, b->lin += lin, b->rej += rej, b->loc += loc;
-  b->setups = 0;
+  long jac, lin, rej, loc, nni;
+  run_counts(b, &jac, &lin, &rej, &loc, &nni);
+  b->jac += jac, b->lin += lin, b->rej += rej, b->loc += loc, b->nni += nni;
+  b->setups = b->local = 0;
   size_t nextra;
   b->restart = 1; /* until it succeeds */
   int flag = gather_motors(b, &nextra, err);

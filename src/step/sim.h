@@ -31,8 +31,10 @@ typedef enum rl_linsol {
   RL_LINSOL_GMRES, /* matrix-free GMRES preconditioned by the tethers (the default) */
   RL_LINSOL_LOCAL, /* GMRES preconditioned by the local model: rod forces times the
                       blob's own mobility, banded difference quotients (measured, slower) */
-  RL_LINSOL_DENSE  /* dense LU of CVODE's difference-quotient Jacobian: 7 flow
+  RL_LINSOL_DENSE, /* dense LU of CVODE's difference-quotient Jacobian: 7 flow
                       evaluations per node per Jacobian (measured, far slower) */
+  RL_LINSOL_BANDED /* GMRES preconditioned by the banded near-field model: the rod
+                      forces' Jacobian times the near-field mobility, band LU (M37) */
 } rl_linsol;
 
 typedef struct rl_sim_params {
@@ -66,6 +68,7 @@ typedef struct rl_sim_stats {
   long linear_iterations; /* bdf: GMRES iterations */
   long rejected;          /* bdf: steps retried (error test or Newton failures) */
   long local_evaluations; /* bdf: evaluations of the preconditioner's local model */
+  long newton_iterations; /* bdf: nonlinear (Newton) iterations */
 } rl_sim_stats;
 
 /*
