@@ -94,17 +94,24 @@ static void settle(lua_State *L, lsim *s) {
 static const char *const sim_keys[] = {"rods", "threads", "contact", "warnings", "distribute",
                                        NULL};
 
-/* contact = { distance = d, stiffness = k } of the options at 1, or none. */
-static rl_contact read_contact(lua_State *L, const char *fn) {
+/* contact = true | false | { distance = d, stiffness = k } of the options at
+   1, or none: true and a table without distance take d = eps (M42c). */
+static rl_contact read_contact(lua_State *L, const char *fn, double eps) {
   rl_contact c = {0, 0};
   lua_pushliteral(L, "contact");
   int t = lua_rawget(L, 1);
   if (t == LUA_TTABLE) {
     rl_lua_check_param_keys(L, -1, "rodlab.sim contact", &rl_contact_param_set, NULL);
+    lua_pushliteral(L, "distance");
+    int given = lua_rawget(L, -2) != LUA_TNIL;
+    lua_pop(L, 1);
     rl_lua_read_params(L, -1, "rodlab.sim contact", &rl_contact_param_set, &c, 0);
+    if (!given) c.distance = eps;
+  } else if (t == LUA_TBOOLEAN) {
+    if (lua_toboolean(L, -1)) c.distance = eps;
   } else if (t != LUA_TNIL) {
     char val[80];
-    luaL_error(L, "%s: 'contact' must be { distance = d, stiffness = k }, got %s", fn,
+    luaL_error(L, "%s: 'contact' must be true or { distance = d, stiffness = k }, got %s", fn,
                rl_lua_describe(L, -1, val, sizeof val));
   }
   lua_pop(L, 1);
@@ -136,7 +143,7 @@ static int l_sim(lua_State *L) {
   lua_pop(L, 1);
   rl_lua_read_params(L, 1, fn, &rl_sim_param_set, &p, (int)p.method);
   int threads = (int)rl_opt_range(L, 1, fn, "threads", 1, 0, 1, RL_POOL_MAX_THREADS);
-  p.contact = read_contact(L, fn);
+  p.contact = read_contact(L, fn, p.eps);
   int warn = rl_opt_boolean(L, 1, fn, "warnings", 1);
   int distribute = rl_opt_has(L, 1, "distribute") ? rl_opt_boolean(L, 1, fn, "distribute", 0) : -1;
   lua_pushliteral(L, "rods");
@@ -357,7 +364,7 @@ static int s_reactions(lua_State *L) {
 }
 
 /* sim:work() -> { load_power =, motor_power =, dissipation =, load_work =,
-   motor_work =, contact_energy = } */
+   motor_work =, contact_energy =, contact_pairs =, contact_closest = } */
 static int s_work(lua_State *L) {
   const char *fn = "sim:work";
   lsim *s = check_lsim(L, 1);
@@ -370,12 +377,15 @@ static int s_work(lua_State *L) {
   if (rc) return rl_lua_error(L, fn, &err);
   const struct { const char *k; double v; } f[] = {
     {"load_power", w.load_power}, {"motor_power", w.motor_power}, {"dissipation", w.dissipation},
-    {"load_work", w.load_work}, {"motor_work", w.motor_work}, {"contact_energy", w.contact_energy}};
-  lua_createtable(L, 0, 6);
-  for (int i = 0; i < 6; i++) {
+    {"load_work", w.load_work}, {"motor_work", w.motor_work}, {"contact_energy", w.contact_energy},
+    {"contact_closest", w.contact_closest}};
+  lua_createtable(L, 0, 8);
+  for (int i = 0; i < 7; i++) {
     lua_pushnumber(L, f[i].v);
     lua_setfield(L, -2, f[i].k);
   }
+  lua_pushinteger(L, (lua_Integer)w.contact_active);
+  lua_setfield(L, -2, "contact_pairs");
   settle(L, s);
   return 1;
 }

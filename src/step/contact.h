@@ -1,8 +1,8 @@
 /*
-** Contact (docs/model.md M42): a short-ranged repulsion between nodes of
-** different rods, and between nodes of one rod more than the contact
-** distance of arc apart (never between neighbours), so that rods do not
-** pass through themselves or each other.
+** Contact (docs/model.md M42): a barrier between segments of different
+** rods, and between segments of one rod more than the contact distance of
+** arc apart, whose energy grows without bound as two segments meet, so
+** that rods do not pass through themselves or each other.
 */
 #ifndef RL_CONTACT_H
 #define RL_CONTACT_H
@@ -10,20 +10,43 @@
 #include <stddef.h>
 
 #include "rod/rod.h"
+#include "util/err.h"
 
 typedef struct rl_contact {
-  double distance;  /* d: pairs closer than d repel; 0 = no contact */
-  double stiffness; /* k: the force k (d - r) along the pair */
+  double distance;  /* d: segments closer than d repel; 0 = no contact */
+  double stiffness; /* k of the barrier k (d - r)^2 ln(d/r) (M42); 0 = the default */
 } rl_contact;
 
-/* Nodes i, j of one rod of spacing ds interact only if |i - j| > this. */
+/* What one evaluation found (M42). */
+typedef struct rl_contact_stats {
+  double energy;    /* the barrier's, summed over the pairs */
+  size_t active;    /* pairs closer than d */
+  double closest;   /* the smallest distance of an active pair (INFINITY: none) */
+  double stiffness; /* the barrier's second derivative there (0: none) */
+} rl_contact_stats;
+
+/* The closest points of the segments p0-p1 and q0-q1 (M42a): p0 + s (p1 - p0)
+   and q0 + t (q1 - q0) with s, t in [0, 1]; returns their distance. Parallel
+   and zero-length segments included. */
+double rl_segments_closest(const double *p0, const double *p1, const double *q0,
+                           const double *q1, double *s, double *t);
+
+/* The barrier of M42b at distance r, its derivative in *de and its second
+   derivative in *dde (either may be NULL); 0 for r >= d. */
+double rl_contact_barrier(const rl_contact *c, double r, double *de, double *dde);
+
+/* Segments i < j of one rod of spacing ds interact only if j - i > this. */
 size_t rl_contact_skip(double distance, double ds);
+
+/* The stiffness of c, the default (M42c: the rods' largest b over d) for 0. */
+double rl_contact_stiffness(const rl_contact *c, rl_rod *const *rods, size_t nrods);
 
 /*
 ** Add the contact forces of the rods' current positions to g (flat node
-** numbering, rod i's nodes from offset[i]); returns the contact energy.
+** numbering, rod i's nodes from offset[i]) and say what was found in *st.
+** The pairs come from a cell list (M42d): O(N) in the number of segments.
 */
-double rl_contact_add(const rl_contact *c, rl_rod *const *rods, size_t nrods,
-                      const size_t *offset, double *g);
+int rl_contact_add(const rl_contact *c, rl_rod *const *rods, size_t nrods, const size_t *offset,
+                   double *g, rl_contact_stats *st, rl_err *err);
 
 #endif

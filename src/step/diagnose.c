@@ -278,15 +278,19 @@ int rl_sim_check_state(rl_sim *sim, double dt, rl_err *err) {
   rl_energy e;
   int rc = rl_sim_energy(sim, &e, NULL, err);
   if (rc) return rc;
-  if (!isfinite(e.total)) return rl_sim_unstable(sim, dt, "the energy is not finite", err);
+  /* the flow is that of the rods' energy and the contact's (M42) */
+  double total = e.total + sim->contact.energy;
+  if (isinf(sim->contact.energy))
+    return rl_sim_unstable(sim, dt, "two segments met (contact distance 0)", err);
+  if (!isfinite(total)) return rl_sim_unstable(sim, dt, "the energy is not finite", err);
   /* M34: with no Omega depending on time the flow is a gradient flow */
-  if (sim->autonomous && e.total > 2 * sim->e_min + energy_floor(sim)) {
+  if (sim->autonomous && total > 2 * sim->e_min + energy_floor(sim)) {
     char what[160];
     snprintf(what, sizeof what, "the energy rose from %.6g to %.6g although no Omega "
-             "depends on time", sim->e_min, e.total);
+             "depends on time", sim->e_min, total);
     return rl_sim_unstable(sim, dt, what, err);
   }
-  if (e.total < sim->e_min) sim->e_min = e.total;
+  if (total < sim->e_min) sim->e_min = total;
   if (dt == 0) return RL_OK;
   if ((rc = rl_sim_eval(sim, sim->t, err))) return rc;
   for (size_t i = 0; i < sim->nrods; i++) {

@@ -49,11 +49,13 @@ static const rl_param sim_params[] = {
 };
 
 #define CONTACT(f) offsetof(rl_contact, f)
+/* M42: the range (0: none; rodlab.sim's contact = {} without it: eps) and
+   the barrier's k (0: the default of M42c, b / d, in the sim once made) */
 static const rl_param contact_params[] = {
-  {"distance", RL_PT_NUMBER, CONTACT(distance), 0, 0, INFINITY, RL_PF_REQUIRED, 0, RL_SCOPE_FILE,
-   NULL, "a finite number >= 0"},
-  {"stiffness", RL_PT_NUMBER, CONTACT(stiffness), 0, 0, INFINITY, RL_PF_REQUIRED, 0,
-   RL_SCOPE_FILE, NULL, "a finite number >= 0"},
+  {"distance", RL_PT_NUMBER, CONTACT(distance), 0, 0, INFINITY, 0, 0, RL_SCOPE_FILE, NULL,
+   "a finite length >= 0 (0: no contact)"},
+  {"stiffness", RL_PT_NUMBER, CONTACT(stiffness), 0, 0, INFINITY, 0, 0, RL_SCOPE_FILE, NULL,
+   "a finite number >= 0 (0: the default, the rods' largest b over distance)"},
 };
 
 const rl_param_set rl_sim_param_set = {"sim", sim_params, sizeof sim_params / sizeof *sim_params};

@@ -119,6 +119,8 @@ rl_sim *rl_sim_new(const rl_sim_params *params, rl_rod *const *rods, size_t nrod
     o += rl_rod_n(rods[i]);
     sim->stepped[i] = rl_rod_version(rods[i]) - 1; /* not stepped yet */
   }
+  sim->p.contact.stiffness = rl_contact_stiffness(&p.contact, rods, nrods);
+  sim->contact = (rl_contact_stats){0, 0, INFINITY, 0};
   sim->t_stop = NAN;
   sim->integrator = integrator_of(p.method);
   if (!(sim->istate = sim->integrator->create(sim, err))) {
@@ -258,10 +260,13 @@ static int add_outside_loads(rl_sim *sim, double t, rl_err *err) {
                          sim->steps, t);
     sim->loads_version[i] = rl_loads_version(sim->loads[i]);
   }
-  sim->work.contact_energy =
-      sim->p.contact.distance > 0
-          ? rl_contact_add(&sim->p.contact, sim->rods, sim->nrods, sim->offset, sim->g)
-          : 0;
+  if (rc == RL_OK && sim->p.contact.distance > 0 &&
+      (rc = rl_contact_add(&sim->p.contact, sim->rods, sim->nrods, sim->offset, sim->g,
+                           &sim->contact, err)))
+    return rc;
+  sim->work.contact_energy = sim->contact.energy;
+  sim->work.contact_active = sim->contact.active;
+  sim->work.contact_closest = sim->contact.closest;
   return rc;
 }
 
@@ -528,6 +533,8 @@ int rl_sim_set_contact(rl_sim *sim, const rl_contact *c, rl_err *err) {
   int rc = rl_param_check(&rl_contact_param_set, c, 0, err);
   if (rc) return rl_err_wrap(err, rc, "contact");
   sim->p.contact = *c;
+  sim->p.contact.stiffness = rl_contact_stiffness(c, sim->rods, sim->nrods);
+  if (!(c->distance > 0)) sim->contact = (rl_contact_stats){0, 0, INFINITY, 0};
   sim->forces_valid = sim->flow_valid = 0;
   return RL_OK;
 }

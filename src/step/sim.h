@@ -50,7 +50,7 @@ typedef struct rl_sim_params {
   int max_order;
   rl_linsol linsol;
   /* docs/PHYSICS.md: which point torque (rod.h), the unit system the numbers
-     are in (labels only), contact between nodes (M42; 0 = none) */
+     are in (labels only), contact between segments (M42; distance 0 = none) */
   rl_torque torque;
   rl_units units;
   rl_contact contact;
@@ -163,7 +163,8 @@ const double *rl_sim_angular_velocities(rl_sim *sim, rl_err *err);
 /* The loads and clamps of one of the sim's rods (borrowed: they must outlive
    the sim), applied at every evaluation from now on. */
 int rl_sim_set_loads(rl_sim *sim, rl_loads *loads, rl_err *err);
-/* Contact between all the sim's nodes (distance 0: none, the default). */
+/* Contact between all the sim's segments (distance 0: none, the default;
+   stiffness 0: the default of M42c, which rl_sim_contact then returns). */
 int rl_sim_set_contact(rl_sim *sim, const rl_contact *c, rl_err *err);
 rl_contact rl_sim_contact(const rl_sim *sim);
 /* The clamps of all rods (without evaluating anything), and whether the sim
@@ -186,6 +187,8 @@ typedef struct rl_sim_work {
   double load_work;      /* the powers integrated over the steps taken (each */
   double motor_work;     /*   step: its start state's power times dt, as M19) */
   double contact_energy; /* M42, current state */
+  size_t contact_active;  /* its segment pairs closer than the range */
+  double contact_closest; /* the smallest distance of those (INFINITY: none) */
 } rl_sim_work;
 int rl_sim_work_get(rl_sim *sim, rl_sim_work *w, rl_err *err);
 

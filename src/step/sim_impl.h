@@ -43,6 +43,7 @@ struct rl_sim {
   rl_clamp_ref *clamps;
   rl_reaction *reactions;
   size_t nclamps;
+  rl_contact_stats contact;     /* of the current state's forces (M42) */
   rl_sim_work work;             /* the powers of the current state, the work so far */
   /* docs/PHYSICS.md: what drives u */
   double *parts;             /* 27 * nodes, once asked for: u and w of g alone, of m */

@@ -101,8 +101,10 @@ do
   T.check(not ok and err:find("not both"), tostring(err))
   ok, err = pcall(rod.clamp, rod, { node = 1, frame = { { 1, 0, 0 }, { 0, 1, 0 }, { 0, 1, 0 } } })
   T.check(not ok and err:find("orthonormal"), tostring(err))
-  ok, err = pcall(rodlab.sim, { rods = { rod }, mu = 1, eps = 1, dt = 1, contact = { distance = 0.1 } })
-  T.check(not ok and err:find("stiffness"), tostring(err))
+  ok, err = pcall(rodlab.sim, { rods = { rod }, mu = 1, eps = 1, dt = 1, contact = { distance = -0.1 } })
+  T.check(not ok and err:find("'distance'") and err:find("-0.1"), tostring(err))
+  ok, err = pcall(rodlab.sim, { rods = { rod }, mu = 1, eps = 1, dt = 1, contact = 5 })
+  T.check(not ok and err:find("'contact' must be true or"), tostring(err))
 end
 
 -- HDF5: /reactions and /work in every record
