@@ -342,11 +342,89 @@ static void test_push(void) {
     }
 }
 
+/* The smallest distance of two segments of one rod that contact does not
+   leave out (more than d of arc apart), and the crossing watch of them. */
+static void watch_self(watch *w, const rl_rod *rod, double d) {
+  const double *x = rl_rod_positions(rod);
+  size_t m = rl_rod_n(rod) - 1, skip = rl_contact_skip(d, rl_rod_ds(rod));
+  for (size_t i = 0; i < m; i++)
+    for (size_t j = i + skip + 1; j < m; j++) {
+      const double *p0 = x + 3 * i, *q0 = x + 3 * j;
+      double s, t, r = rl_segments_closest(p0, p0 + 3, q0, q0 + 3, &s, &t);
+      double dp[3] = {p0[3] - p0[0], p0[4] - p0[1], p0[5] - p0[2]};
+      double dq[3] = {q0[3] - q0[0], q0[4] - q0[1], q0[5] - q0[2]}, n[3], e[3];
+      rl_cross3(dp, dq, n);
+      for (int k = 0; k < 3; k++) e[k] = p0[k] - q0[k];
+      w->closest = fmin(w->closest, r);
+      signed char now = 0;
+      if (r < d && s > 0 && s < 1 && t > 0 && t < 1 &&
+          rl_dot3(n, n) > 0.01 * rl_dot3(dp, dp) * rl_dot3(dq, dq))
+        now = rl_dot3(e, n) > 0 ? 1 : -1;
+      if (now && w->side[i * m + j] && now != w->side[i * m + j]) w->crossed = 1;
+      w->side[i * m + j] = now;
+    }
+}
+
+/*
+** Fig. 4.12's case resolved: a free straight rod with intrinsic curvature
+** kappa1 = 10 um^-1 and no twist, ds = 0.025 (kappa ds = 0.25), eps = 2 ds,
+** 2.4 turns long, relaxed by bdf. Without contact it curls into a flat
+** circle through itself; with contact = true (d = eps) it must not cross.
+** Returns the energy at the end (the rod's and the contact's).
+*/
+static double curl(int with_contact, watch *w) {
+  const size_t n = 61;
+  const double ds = 0.025, eps = 0.05, d = eps;
+  rl_rod *rod = straight_rod(n, ds, (double[]){0, 0, 0}, (double[]){1, 0, 0});
+  CHECK(rl_rod_set_omega_const(rod, (double[]){10, 0, 0}, NULL) == RL_OK, "Omega");
+  rl_sim_params p = {8.9e-8, eps, 0};
+  p.method = RL_BDF;
+  if (with_contact) p.contact.distance = d;
+  rl_sim *sim = rl_sim_new(&p, &rod, 1, NULL);
+  rl_err err = {0};
+  int rc = RL_OK;
+  w->closest = INFINITY, w->crossed = 0;
+  memset(w->side, 0, (n - 1) * (n - 1));
+  while (rc == RL_OK && rl_sim_time(sim) < 2e-3) {
+    rc = rl_sim_step(sim, 1, &err);
+    watch_self(w, rod, d);
+  }
+  CHECK(rc == RL_OK, "curl%s: %s", with_contact ? " with contact" : "", err.msg);
+  rl_energy e;
+  rl_sim_work wk;
+  CHECK(rl_sim_energy(sim, &e, NULL, NULL) == RL_OK && rl_sim_work_get(sim, &wk, NULL) == RL_OK,
+        "energy");
+  printf("kappa1 = 10, ds = 0.025, %s contact: closest segments %.4g (%.3g d), %s, energy %.6g "
+         "(contact %.3g), %ld steps\n", with_contact ? "with" : "without", w->closest,
+         w->closest / d, w->crossed ? "CROSSED" : "no crossing", e.total + wk.contact_energy,
+         wk.contact_energy, rl_sim_steps(sim));
+  rl_sim_free(sim);
+  rl_rod_free(rod);
+  return e.total + wk.contact_energy;
+}
+
+static void test_curl(void) {
+  signed char side[60 * 60];
+  watch with = {side, INFINITY, 0}, without = {side, INFINITY, 0};
+  double e_with = curl(1, &with), d_with = with.closest;
+  int crossed = with.crossed;
+  double e_without = curl(0, &without);
+  CHECK(without.closest < 0.1 * 0.05, "without contact the curl meets itself (%g)",
+        without.closest);
+  CHECK(!crossed && d_with > 0.25 * 0.05, "with contact it does not cross and stays above d/4 "
+        "(%g)", d_with);
+  /* the straight rod's a kappa^2 L / 2 at the start: the flow lowered it */
+  CHECK(e_with < 0.5 * 3.5e-3 * 100 * 1.5, "the energy with contact fell (%g)", e_with);
+  printf("(after 2 ms neither run is at equilibrium: %.3g without contact, %.3g with)\n",
+         e_without, e_with);
+}
+
 int main(void) {
   test_closest();
   test_barrier();
   test_gradient();
   test_cells();
+  test_curl();
   test_push();
   return check_report("test_contact");
 }
