@@ -281,7 +281,8 @@ static rl_rod *straight_rod(size_t n, double ds, const double x0[3], const doubl
 ** node for t_end, watched every 10 steps of Euler, every step of bdf.
 ** Returns the run's rc.
 */
-static int push(int layout, rl_method method, const rl_contact *ct, double t_end, watch *w) {
+static int push(int layout, rl_method method, const rl_contact *ct, double t_end, watch *w,
+                rl_err *err) {
   const size_t n = 51;
   const double ds = 0.1, h = 0.5, c60 = 0.5, s60 = sqrt(3) / 2;
   double o1[3] = {-2.5, 0, 0}, t1[3] = {1, 0, 0}, o2[3], t2[3];
@@ -303,16 +304,15 @@ static int push(int layout, rl_method method, const rl_contact *ct, double t_end
   rl_sim_set_loads(sim, l1, NULL);
   rl_sim_set_loads(sim, l2, NULL);
   CHECK(rl_sim_set_contact(sim, ct, NULL) == RL_OK, "contact");
-  rl_err err = {0};
   int rc = RL_OK;
   w->closest = INFINITY, w->crossed = 0;
   memset(w->side, 0, (n - 1) * (n - 1));
   watch_look(w, rods[0], rods[1], ct->distance);
   while (rc == RL_OK && rl_sim_time(sim) < t_end) {
-    rc = rl_sim_step(sim, method == RL_EULER ? 10 : 1, &err);
+    rc = rl_sim_step(sim, method == RL_EULER ? 10 : 1, err);
     watch_look(w, rods[0], rods[1], ct->distance);
   }
-  if (rc) printf("  %s, %s: %s\n", layouts[layout], rl_method_name(method), err.msg);
+  if (rc) printf("  %s, %s: %s\n", layouts[layout], rl_method_name(method), err->msg);
   rl_sim_free(sim);
   rl_loads_free(l1);
   rl_loads_free(l2);
@@ -331,7 +331,8 @@ static void test_push(void) {
       const rl_contact *ct = layout < 4 ? &dflt : &issue;
       int lay = layout % 4;
       watch w = {side, INFINITY, 0};
-      int rc = push(lay, (rl_method)m, ct, 4e-3, &w);
+      rl_err err = {0};
+      int rc = push(lay, (rl_method)m, ct, 4e-3, &w, &err);
       const char *name = layouts[lay], *mn = rl_method_name((rl_method)m);
       printf("pushed %s, %s, d = %g: closest %.4g (%.3g d), %s\n", name, mn, ct->distance,
              w.closest, w.closest / ct->distance, w.crossed ? "CROSSED" : "no crossing");
@@ -419,11 +420,24 @@ static void test_curl(void) {
          e_without, e_with);
 }
 
+/* The issue's k = 200 at d = 0.1 with Euler at dt = 1e-7: past Euler's
+   limit once the rods are close, and the diagnosis must say contact. */
+static void test_stiff(void) {
+  signed char side[50 * 50];
+  watch w = {side, INFINITY, 0};
+  rl_err err = {0};
+  const rl_contact ct = {0.1, 2000};
+  int rc = push(PERPENDICULAR, RL_EULER, &ct, 4e-3, &w, &err);
+  CHECK(rc == RL_EUNSTABLE && strstr(err.msg, "stiffest mode of this state is contact"),
+        "the diagnosis names contact: %s", err.msg);
+}
+
 int main(void) {
   test_closest();
   test_barrier();
   test_gradient();
   test_cells();
+  test_stiff();
   test_curl();
   test_push();
   return check_report("test_contact");

@@ -72,6 +72,11 @@ int rl_sim_regime(const rl_sim *sim, rl_warn_fn fn, void *ctx) {
                     "\"Warnings\", docs/figures/physics_condition.png)",
                     i + 1, ratio, RL_REGIME_EPS_DS_LOW, RL_REGIME_EPS_DS_LOW,
                     RL_REGIME_EPS_DS_HIGH);
+    if (p->contact.distance > 0 && p->contact.distance < 2 * rl_rod_ds(rod) * (1 - 1e-12))
+      count += warn(fn, ctx, "rod %zu: contact distance = %g is below 2 ds = %g: the rod's own "
+                    "curvature brings segments just past the arc left out (d) within the range, "
+                    "and a segment has its neighbours' range to cross in; keep d >= 2 ds "
+                    "(docs/model.md M42)", i + 1, p->contact.distance, 2 * rl_rod_ds(rod));
     const rl_wave *w = rl_rod_wave(rod);
     if (!w || w->sigma == 0 || w->tau == 0) continue;
     double kap = fmax(fabs(w->kappa1), fabs(w->kappa2)), tau = fabs(w->tau);
@@ -111,9 +116,10 @@ int rl_sim_mobility_condition(rl_sim *sim, double *cond, double *lmin, double *l
 
 /* ---------- blow-up: detection (M34) and diagnosis (M33, M35) ---------- */
 
-static const char *const mode_names[5] = {"bending", "twist", "shear", "stretch", "tether"};
+static const char *const mode_names[6] = {"bending", "twist", "shear", "stretch", "tether",
+                                           "contact"};
 
-const char *rl_mode_name(int mode) { return mode >= 0 && mode < 5 ? mode_names[mode] : "?"; }
+const char *rl_mode_name(int mode) { return mode >= 0 && mode < 6 ? mode_names[mode] : "?"; }
 
 /* The a priori bounds of M33 and M35 for a step dt, largest first: which
    spring of the model is stiffest for forward Euler. */
@@ -121,7 +127,7 @@ int rl_sim_a_priori(const rl_sim *sim, double dt, double *value) {
   const rl_sim_params *p = &sim->p;
   double mob = rl_stokes_self_mobility(p->mu, p->eps);             /* M18 */
   double rmob = rl_stokes_self_rotational_mobility(p->mu, p->eps); /* M18 */
-  double v[5] = {0, 0, 0, 0, 0};
+  double v[6] = {0, 0, 0, 0, 0, 0};
   for (size_t i = 0; i < sim->nrods; i++) {
     const rl_rod *rod = sim->rods[i];
     rl_moduli md = rl_rod_moduli(rod);
@@ -133,8 +139,11 @@ int rl_sim_a_priori(const rl_sim *sim, double dt, double *value) {
     for (size_t k = 0; k < rl_rod_ntethers(rod); k++)
       v[4] = fmax(v[4], dt * rl_rod_tether(rod, k)->stiffness * mob); /* M33 */
   }
+  /* M42: the barrier's stiffness at the smallest distance of the last forces,
+     on a pair that moves apart with twice a node's mobility */
+  v[5] = dt * sim->contact.stiffness * 2 * mob;
   int best = 0;
-  for (int c = 1; c < 5; c++)
+  for (int c = 1; c < 6; c++)
     if (v[c] > v[best]) best = c;
   *value = v[best];
   return best;
@@ -227,16 +236,16 @@ static int stiffest_mode(rl_sim *sim, double *rate) {
     lambda = motion_size(sim, vu, vw) / size; /* |J v| / |v| */
   }
   /* the energy split of the mode: E_c(y + a v) + E_c(y - a v) - 2 E_c(y) */
-  double a = 1e-4 / motion_size(sim, vu, vw), share[5] = {0, 0, 0, 0, 0};
+  double a = 1e-4 / motion_size(sim, vu, vw), share[6] = {0, 0, 0, 0, 0, 0};
   for (int sgn = -1; sgn <= 1; sgn++) {
     rl_energy e;
     put_state(sim, &s, sgn * a, vu, vw);
     if (rl_sim_energy(sim, &e, NULL, NULL)) goto done;
-    double comp[5] = {e.bend, e.twist, e.shear, e.stretch, e.tether};
-    for (int c = 0; c < 5; c++) share[c] += (sgn == 0 ? -2 : 1) * comp[c];
+    double comp[6] = {e.bend, e.twist, e.shear, e.stretch, e.tether, sim->contact.energy};
+    for (int c = 0; c < 6; c++) share[c] += (sgn == 0 ? -2 : 1) * comp[c];
   }
   best = 0;
-  for (int c = 1; c < 5; c++)
+  for (int c = 1; c < 6; c++)
     if (fabs(share[c]) > fabs(share[best])) best = c;
   *rate = lambda;
 done:

@@ -157,9 +157,10 @@ static double euler_noise_strain(const void *self) { return 1e-6; }
 
 static int euler_explain(const void *self, const char *head, int mode, double rate, double dt,
                          rl_err *err) {
-  const char *advice[5] = {"lower dt or a1, a2, or raise mu", "lower dt or a3, or raise mu",
+  const char *advice[6] = {"lower dt or a1, a2, or raise mu", "lower dt or a3, or raise mu",
                            "lower dt or b1, b2, or raise mu", "lower dt or b3, or raise mu",
-                           "lower dt or the tether stiffness, or raise mu"};
+                           "lower dt or the tether stiffness, or raise mu",
+                           "lower dt or the contact stiffness, or raise mu"};
   if (mode < 0) { /* no finite state to measure: the a priori bounds */
     double v;
     mode = rl_sim_a_priori(((const rl_euler *)self)->sim, dt, &v);
