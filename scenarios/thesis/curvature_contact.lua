@@ -1,12 +1,16 @@
 -- Fig. 4.12-4.13 re-run with contact: the curvature-only runs of
 -- curvature_only.lua (a straight rod, Omega = (kappa1, 0, 0), kappa1 in 5,
 -- 10, 15, 30, 45; free, and tethered under reading (b)), now with the
--- sim's contact (docs/model.md M42): nodes closer than distance = 0.1 um
--- that are not neighbours repel with stiffness = 20 (force per um). Without
--- it the thesis' rods pass through themselves (curvature_only.lua: minimum
--- distances down to 0.01 um). Reported: the smallest distance between
--- nodes at least 2 apart (every pair the contact acts on) over the whole
--- run, sampled every `check` steps, and whether it stayed above d/2.
+-- sim's contact (docs/model.md M42): a barrier k (d - r)^2 ln(d/r) between
+-- segments closer than distance = 0.1 um that are more than d of arc apart,
+-- stiffness = 20 (force per um). Without it the thesis' rods pass through
+-- themselves (curvature_only.lua: minimum distances down to 0.01 um).
+-- Resolution: at the thesis' ds = 0.1, kappa1 ds = 0.5 .. 4.5, so only
+-- kappa1 = 5 resolves the curl (tests/test_contact.c runs kappa1 = 10 at
+-- ds = 0.025); d = ds is below the 2 ds the sim warns of, kept to compare
+-- with the thesis' resolution. Reported: the smallest distance between
+-- nodes at least 2 apart over the whole run, sampled every `check` steps,
+-- and whether it stayed above d/2.
 -- Other parameters: n = 100, ds = 0.1 um, dt = 1e-7 s, eps = 0.5 um,
 -- mu = 8.9e-8, a = 3.5e-3, b = 0.8, t_end = 0.002 s.
 --   rodlab run scenarios/thesis/curvature_contact.lua kappas=45 ends=free
