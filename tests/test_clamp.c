@@ -387,8 +387,8 @@ static void test_contact(void) {
          with, without, z_with, z_without);
   CHECK(without < 0.1 && z_without < 0, "without contact rod 2 passes through rod 1 (closest %g)", without);
   CHECK(with > 0.1, "with contact they stay more than d/2 apart (closest %g)", with);
-  CHECK(rl_contact_skip(0.1, 0.1) == 1 && rl_contact_skip(0.35, 0.1) == 4 &&
-            rl_contact_skip(0.2, 0.1) == 2, "arc exclusion");
+  CHECK(rl_contact_skip(0.05, 0.1) == 1 && rl_contact_skip(0.1, 0.1) == 2 &&
+            rl_contact_skip(0.35, 0.1) == 4 && rl_contact_skip(0.2, 0.1) == 3, "arc exclusion");
 }
 
 /* Refusals name the key and the value. */

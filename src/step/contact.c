@@ -57,9 +57,10 @@ double rl_contact_barrier(const rl_contact *c, double r, double *de, double *dde
   return k * g * g * l;
 }
 
+/* More than d of arc between the segments, (j - i - 1) ds > d: at exactly d
+   a straight rod's pairs would sit at the range's edge, in or out by rounding. */
 size_t rl_contact_skip(double distance, double ds) {
-  double s = ceil(distance / ds * (1 - 1e-12)); /* d an exact multiple of ds: that many */
-  return s < 1 ? 1 : (size_t)s;
+  return (size_t)floor(distance / ds * (1 + 1e-12)) + 1;
 }
 
 /* M42c: k = max b / d, the rods' stiffest shear or stretch spring (a force)
