@@ -20,46 +20,6 @@
 
 #define PI 3.14159265358979323846
 
-static double energy_of(rl_rod *rod) {
-  rl_energy e;
-  size_t n = rl_rod_n(rod);
-  double *gm = malloc(6 * n * sizeof *gm);
-  rl_rod_forces(rod, 0, gm, gm + 3 * n, &e, NULL);
-  free(gm);
-  return e.total;
-}
-
-/* The state moved by h along (dX, dth): X + h dX, each frame turned by the
-   world rotation h dth (as M20 turns it). */
-static void displace(rl_rod *rod, const double *x0, const double *d0, const double *dX,
-                     const double *dth, double h) {
-  size_t n = rl_rod_n(rod);
-  double *x = rl_rod_positions_mut(rod), *d = rl_rod_frames_mut(rod);
-  memcpy(x, x0, 3 * n * sizeof *x);
-  memcpy(d, d0, 9 * n * sizeof *d);
-  for (size_t k = 0; k < n; k++) {
-    for (int c = 0; c < 3; c++) x[3 * k + c] += h * dX[3 * k + c];
-    rl_frame_rotate(d + 9 * k, dth + 3 * k, h);
-  }
-}
-
-/* dE/dh at h = 0 along (dX, dth): central differences at h and h/2,
-   Richardson-extrapolated (error O(h^4) plus round-off). */
-static double directional(rl_rod *rod, const double *x0, const double *d0, const double *dX,
-                          const double *dth, double h) {
-  double D[2];
-  for (int i = 0; i < 2; i++) {
-    double hh = i ? h / 2 : h, ep, em;
-    displace(rod, x0, d0, dX, dth, hh);
-    ep = energy_of(rod);
-    displace(rod, x0, d0, dX, dth, -hh);
-    em = energy_of(rod);
-    D[i] = (ep - em) / (2 * hh);
-  }
-  displace(rod, x0, d0, dX, dth, 0);
-  return (4 * D[1] - D[0]) / 3;
-}
-
 /*
 ** M47: m is -dE/dtheta. For random and smooth frame-only directions the
 ** directional derivative of E must equal -sum m.dth to 1e-9 of the work

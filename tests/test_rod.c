@@ -16,15 +16,6 @@ static rl_err last_err;
 
 #define PI 3.14159265358979323846
 
-static double energy_of(rl_rod *rod, double t) {
-  size_t n = rl_rod_n(rod);
-  double *gm = malloc(6 * n * sizeof *gm);
-  rl_energy e;
-  rl_rod_forces(rod, t, gm, gm + 3 * n, &e, NULL);
-  free(gm);
-  return e.total;
-}
-
 /*
 ** dE/de along (dX, dtheta) against -sum(g.dX + m.dtheta). g is the exact
 ** position gradient of the discrete energy; m, the thesis' discrete torque,
