@@ -229,24 +229,30 @@ typedef struct watch {
   int crossed;
 } watch;
 
+/* Segment p0-p0+3 against q0-q0+3, entry `at` of the watch: the closest
+   distance so far, and a crossing if the side of one segment to the other
+   flipped while they were within d of each other. */
+static void watch_pair(watch *w, const double *p0, const double *q0, size_t at, double d) {
+  double s, t, r = rl_segments_closest(p0, p0 + 3, q0, q0 + 3, &s, &t);
+  double dp[3] = {p0[3] - p0[0], p0[4] - p0[1], p0[5] - p0[2]};
+  double dq[3] = {q0[3] - q0[0], q0[4] - q0[1], q0[5] - q0[2]}, n[3], e[3];
+  rl_cross3(dp, dq, n);
+  for (int k = 0; k < 3; k++) e[k] = p0[k] - q0[k];
+  w->closest = fmin(w->closest, r);
+  signed char now = 0;
+  if (r < d && s > 0 && s < 1 && t > 0 && t < 1 &&
+      rl_dot3(n, n) > 0.01 * rl_dot3(dp, dp) * rl_dot3(dq, dq))
+    now = rl_dot3(e, n) > 0 ? 1 : -1;
+  if (now && w->side[at] && now != w->side[at]) w->crossed = 1;
+  w->side[at] = now;
+}
+
 static void watch_look(watch *w, const rl_rod *r1, const rl_rod *r2, double d) {
   const double *x = rl_rod_positions(r1), *y = rl_rod_positions(r2);
   size_t m = rl_rod_n(r2) - 1;
   for (size_t i = 0; i + 1 < rl_rod_n(r1); i++)
     for (size_t j = 0; j < m; j++) {
-      const double *p0 = x + 3 * i, *q0 = y + 3 * j;
-      double s, t, r = rl_segments_closest(p0, p0 + 3, q0, q0 + 3, &s, &t);
-      double dp[3] = {p0[3] - p0[0], p0[4] - p0[1], p0[5] - p0[2]};
-      double dq[3] = {q0[3] - q0[0], q0[4] - q0[1], q0[5] - q0[2]}, n[3], e[3];
-      rl_cross3(dp, dq, n);
-      for (int k = 0; k < 3; k++) e[k] = p0[k] - q0[k];
-      w->closest = fmin(w->closest, r);
-      signed char now = 0;
-      if (r < d && s > 0 && s < 1 && t > 0 && t < 1 &&
-          rl_dot3(n, n) > 0.01 * rl_dot3(dp, dp) * rl_dot3(dq, dq))
-        now = rl_dot3(e, n) > 0 ? 1 : -1;
-      if (now && w->side[i * m + j] && now != w->side[i * m + j]) w->crossed = 1;
-      w->side[i * m + j] = now;
+      watch_pair(w, x + 3 * i, y + 3 * j, i * m + j, d);
     }
 }
 
@@ -350,19 +356,7 @@ static void watch_self(watch *w, const rl_rod *rod, double d) {
   size_t m = rl_rod_n(rod) - 1, skip = rl_contact_skip(d, rl_rod_ds(rod));
   for (size_t i = 0; i < m; i++)
     for (size_t j = i + skip + 1; j < m; j++) {
-      const double *p0 = x + 3 * i, *q0 = x + 3 * j;
-      double s, t, r = rl_segments_closest(p0, p0 + 3, q0, q0 + 3, &s, &t);
-      double dp[3] = {p0[3] - p0[0], p0[4] - p0[1], p0[5] - p0[2]};
-      double dq[3] = {q0[3] - q0[0], q0[4] - q0[1], q0[5] - q0[2]}, n[3], e[3];
-      rl_cross3(dp, dq, n);
-      for (int k = 0; k < 3; k++) e[k] = p0[k] - q0[k];
-      w->closest = fmin(w->closest, r);
-      signed char now = 0;
-      if (r < d && s > 0 && s < 1 && t > 0 && t < 1 &&
-          rl_dot3(n, n) > 0.01 * rl_dot3(dp, dp) * rl_dot3(dq, dq))
-        now = rl_dot3(e, n) > 0 ? 1 : -1;
-      if (now && w->side[i * m + j] && now != w->side[i * m + j]) w->crossed = 1;
-      w->side[i * m + j] = now;
+      watch_pair(w, x + 3 * i, x + 3 * j, i * m + j, d);
     }
 }
 
